@@ -330,6 +330,50 @@ pub fn write_png_rgb8(path: &Path, width: usize, height: usize, rgb: &[u8]) -> R
     })
 }
 
+/// Writes same-sized interleaved 8-bit RGB frames as a looping animated GIF (each frame quantised to
+/// its own 256-colour palette by the `gif` crate's NeuQuant), `frame_ms` milliseconds per frame
+/// (GIF stores centiseconds: rounded, at least 2), through a temporary file renamed into place.
+pub fn write_animated_gif(
+    path: &Path,
+    width: usize,
+    height: usize,
+    frames: &[Vec<u8>],
+    frame_ms: u32,
+) -> Result<(), CoreError> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    if width == 0 || height == 0 || width > u16::MAX as usize || height > u16::MAX as usize {
+        return Err(CoreError::Shape(format!("a {width}x{height} GIF")));
+    }
+    if let Some(f) = frames.iter().find(|f| f.len() != width * height * 3) {
+        return Err(CoreError::Shape(format!(
+            "{} bytes for a {width}x{height} RGB frame",
+            f.len()
+        )));
+    }
+    let encode_error = |e: image::ImageError| CoreError::Encode {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let delay = image::Delay::from_numer_denom_ms(frame_ms.div_ceil(10).max(2) * 10, 1);
+    write_atomically(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| CoreError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+        encoder.set_repeat(Repeat::Infinite).map_err(encode_error)?;
+        for rgb in frames {
+            let rgba: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+            let buf = image::RgbaImage::from_raw(width as u32, height as u32, rgba)
+                .ok_or_else(|| CoreError::Shape(format!("a {width}x{height} RGBA frame")))?;
+            encoder
+                .encode_frame(image::Frame::from_parts(buf, 0, 0, delay))
+                .map_err(encode_error)?;
+        }
+        Ok(())
+    })
+}
+
 /// Runs `write` on a temporary path beside `path`, then renames it to `path`. If `write` fails,
 /// the temporary file is removed and whatever was at `path` before is left untouched.
 pub fn write_atomically<F>(path: &Path, write: F) -> Result<(), CoreError>

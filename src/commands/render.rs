@@ -8,7 +8,8 @@
 //! only redistribute the transmitted light, so its mean irradiance is the same). `sequence.json`
 //! holds the registration truth: every frame's pose `T_world_cam` and, for the plane
 //! z = `plane_z` (the seafloor's mean height), the pinhole homography from the plane to the image
-//! and from frame 0's image to frame k's.
+//! and from frame 0's image to frame k's. `NAME_preview.gif` is an animated preview at the
+//! sequence's frame rate: each frame's PNG beside its flicker-free truth.
 
 use std::path::PathBuf;
 
@@ -255,6 +256,7 @@ mod sequence {
         let homographies_exact = matches!(scene.camera.lens, turbid_core::camera::Lens::Pinhole)
             && matches!(scene.camera.housing, turbid_core::camera::Housing::None);
         let mut records = Vec::new();
+        let mut preview = Vec::new();
         let mut h0_inv = DMat3::IDENTITY;
         for k in 0..frames {
             let t = k as f64 / args.fps;
@@ -280,6 +282,7 @@ mod sequence {
                     .with_context(|| format!("writing the flicker-free truth of frame {k}"))?;
                 flat_files = files(&flat_name);
             }
+            preview.push(preview_frame(&args.out, &files(&frame_name)[1], flat_files.get(1))?);
             let h = plane_homography(&scene, &scene.pose, plane_z);
             if k == 0 {
                 h0_inv = h.inverse();
@@ -314,8 +317,38 @@ mod sequence {
         let path = args.out.join("sequence.json");
         std::fs::write(&path, serde_json::to_string_pretty(&record)?)
             .with_context(|| format!("writing {}", path.display()))?;
-        println!("wrote {frames} frames and {}", path.display());
+        let gif = args.out.join(format!("{name}_preview.gif"));
+        if let Some(first) = preview.first() {
+            let (w, h) = (first.width() as usize, first.height() as usize);
+            let rgb: Vec<Vec<u8>> = preview.into_iter().map(|p| p.into_raw()).collect();
+            let frame_ms = (1000.0 / args.fps).round().clamp(20.0, 60_000.0) as u32;
+            turbid_core::image::write_animated_gif(&gif, w, h, &rgb, frame_ms)
+                .with_context(|| format!("writing the animated preview {}", gif.display()))?;
+        }
+        println!("wrote {frames} frames, {} and {}", path.display(), gif.display());
         Ok(())
+    }
+
+    /// One frame of the animated preview: the frame's PNG, and beside it (after a 4-pixel black
+    /// gap) its flicker-free truth where there is one.
+    fn preview_frame(dir: &std::path::Path, png: &str, flat_png: Option<&String>) -> anyhow::Result<image::RgbImage> {
+        let read = |f: &str| -> anyhow::Result<image::RgbImage> {
+            let p = dir.join(f);
+            Ok(image::open(&p)
+                .with_context(|| format!("reading back {} for the preview", p.display()))?
+                .to_rgb8())
+        };
+        let frame = read(png)?;
+        let Some(flat) = flat_png else {
+            return Ok(frame);
+        };
+        let flat = read(flat)?;
+        const GAP: u32 = 4;
+        let (w, h) = frame.dimensions();
+        let mut both = image::RgbImage::new(2 * w + GAP, h);
+        image::imageops::replace(&mut both, &frame, 0, 0);
+        image::imageops::replace(&mut both, &flat, (w + GAP) as i64, 0);
+        Ok(both)
     }
 }
 
@@ -371,6 +404,15 @@ material = { type = "checkerboard", a = [0.8, 0.8, 0.8], b = [0.2, 0.2, 0.2], sq
             fps: 10.0,
         };
         run(&args).expect("sequence renders");
+        // The animated preview: three frames, each the frame beside its flicker-free truth.
+        let gif = std::fs::File::open(out.join("tiny_preview.gif")).expect("preview written");
+        let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(gif)).expect("a GIF");
+        let frames = image::AnimationDecoder::into_frames(decoder)
+            .collect_frames()
+            .expect("frames decode");
+        assert_eq!(frames.len(), 3);
+        assert_eq!(frames[0].buffer().dimensions(), (2 * 24 + 4, 16));
+        assert_eq!(frames[0].delay().numer_denom_ms(), (100, 1));
         for k in 0..3 {
             for suffix in ["", "_flat"] {
                 for ext in ["exr", "png", "json"] {
