@@ -146,6 +146,7 @@ fn registry_evaluates_each_metric_from_its_inputs() {
     let inputs = MetricInputs {
         image: Some(&a),
         reference: Some(&b),
+        flicker_free: Some(&b),
         transmission_estimate: Some(&a),
         transmission_truth: Some(&b),
         backscatter_estimate: Some(&a),
@@ -172,4 +173,5 @@ fn registry_evaluates_each_metric_from_its_inputs() {
     assert!((v(Metric::AngularError) - 45.0).abs() < 1e-9);
     assert!(v(Metric::AngularErrorMap).abs() < 1e-3);
     assert!((v(Metric::Ciede2000) - v(Metric::CheckerCiede2000)).abs() < 1e-9);
+    assert_eq!(v(Metric::FlickerFreePsnr), v(Metric::Psnr));
 }

@@ -909,3 +909,26 @@ pub fn sun_sky(
         sun, sky, index, surface_z, field, time_s, z_bottom, &settings,
     )))
 }
+
+/// Replaces the waves of a scene's sea surface by the flat mean surface — the same sun, sky and
+/// mean irradiance, no caustics — to render a frame's flicker-free truth. Returns whether there
+/// were waves to replace (a scene without them is left as it is).
+pub fn make_flicker_free(desc: &SceneDescription, path: &Path, scene: &mut Scene) -> Result<bool, RenderError> {
+    let waves = scene
+        .sun_sky
+        .as_ref()
+        .is_some_and(|s| matches!(s.surface, crate::sun::SeaSurface::Waves { .. }));
+    if !waves {
+        return Ok(false);
+    }
+    let lowest_z = scene
+        .geometry
+        .meshes
+        .iter()
+        .flat_map(|m| m.positions.iter())
+        .map(|p| p.z)
+        .fold(f32::INFINITY, f32::min);
+    let time_s = desc.surface.as_ref().map_or(0.0, |s| s.time_s);
+    scene.sun_sky = sun_sky(desc, path, lowest_z, time_s, true)?;
+    Ok(true)
+}

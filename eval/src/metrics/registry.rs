@@ -49,6 +49,9 @@ pub struct MetricInputs<'a> {
     pub image: Option<&'a Image>,
     /// The ground truth for `image` (e.g. the `clean` layer).
     pub reference: Option<&'a Image>,
+    /// A sequence frame's flicker-free truth: the same degraded frame under the flat mean sea
+    /// surface (`NAME_flat.exr`'s `R,G,B`).
+    pub flicker_free: Option<&'a Image>,
     /// An estimated transmission map (`R`, `G`, `B` or one channel).
     pub transmission_estimate: Option<&'a Image>,
     /// The true transmission (the `transmission` layer).
@@ -80,6 +83,10 @@ pub struct MetricInputs<'a> {
 pub enum Metric {
     /// `psnr`: PSNR in dB of `image` vs `reference`, on sRGB-encoded values, data range 1.
     Psnr,
+    /// `psnr_flicker_free`: PSNR in dB of `image` vs `flicker_free`, sRGB-encoded, data range 1:
+    /// how close a sun-flicker removal comes to the frame without flicker (its other degradations,
+    /// haze and colour, are in both and cancel).
+    FlickerFreePsnr,
     /// `ssim`: mean over R, G, B of SSIM (Wang 2004) of `image` vs `reference`, sRGB-encoded, data range 1.
     Ssim,
     /// `ciede2000`: mean ΔE00 over the pixels of `image` vs `reference`.
@@ -104,8 +111,9 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order reports list them.
-    pub const ALL: [Metric; 13] = [
+    pub const ALL: [Metric; 14] = [
         Metric::Psnr,
+        Metric::FlickerFreePsnr,
         Metric::Ssim,
         Metric::Ciede2000,
         Metric::CheckerCiede2000,
@@ -124,6 +132,7 @@ impl Metric {
     pub fn name(self) -> &'static str {
         match self {
             Metric::Psnr => "psnr",
+            Metric::FlickerFreePsnr => "psnr_flicker_free",
             Metric::Ssim => "ssim",
             Metric::Ciede2000 => "ciede2000",
             Metric::CheckerCiede2000 => "checker_ciede2000",
@@ -147,7 +156,9 @@ impl Metric {
     /// Whether higher or lower is better.
     pub fn direction(self) -> Direction {
         match self {
-            Metric::Psnr | Metric::Ssim | Metric::Uiqm(_) | Metric::Uciqe(_) => Direction::HigherIsBetter,
+            Metric::Psnr | Metric::FlickerFreePsnr | Metric::Ssim | Metric::Uiqm(_) | Metric::Uciqe(_) => {
+                Direction::HigherIsBetter
+            }
             _ => Direction::LowerIsBetter,
         }
     }
@@ -155,7 +166,7 @@ impl Metric {
     /// The unit of the value (`"dB"`, `"deg"`, `""` for unitless).
     pub fn unit(self) -> &'static str {
         match self {
-            Metric::Psnr => "dB",
+            Metric::Psnr | Metric::FlickerFreePsnr => "dB",
             Metric::AngularError | Metric::AngularErrorMap => "deg",
             Metric::Ciede2000 | Metric::CheckerCiede2000 => "ΔE00",
             _ => "",
@@ -186,6 +197,12 @@ impl Metric {
             Metric::Psnr => psnr(
                 need(inputs.image, "image")?,
                 need(inputs.reference, "reference")?,
+                Encoding::Srgb,
+                1.0,
+            ),
+            Metric::FlickerFreePsnr => psnr(
+                need(inputs.image, "image")?,
+                need(inputs.flicker_free, "flicker_free")?,
                 Encoding::Srgb,
                 1.0,
             ),

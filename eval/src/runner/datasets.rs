@@ -74,12 +74,12 @@ pub const ENHANCE_SMALL: Preset = Preset {
     role: Role::Enhancement,
 };
 
-/// `scenes/datasets/flicker-seq.toml` on `scenes/sandy-plain.toml`.
+/// `scenes/datasets/flicker-seq.toml` on `scenes/flicker-plain.toml`.
 pub const FLICKER_SEQ: Preset = Preset {
     name: "flicker-seq",
     spec: include_str!("../../../scenes/datasets/flicker-seq.toml"),
-    scene_file: "sandy-plain.toml",
-    scene: include_str!("../../../scenes/sandy-plain.toml"),
+    scene_file: "flicker-plain.toml",
+    scene: include_str!("../../../scenes/flicker-plain.toml"),
     role: Role::Sequence,
 };
 
@@ -264,6 +264,9 @@ pub struct Frame {
     pub surface: Vec<bool>,
     /// The frame's sidecar (`NAME.json`).
     pub sidecar: serde_json::Value,
+    /// A sequence frame's flicker-free truth (`NAME_flat.exr`'s I, exposed like `image`), when
+    /// the dataset has one.
+    pub flicker_free: Option<Image>,
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value, RunError> {
@@ -297,6 +300,22 @@ pub fn read_frame(dir: &Path, record: &turbid_render::dataset::FrameRecord) -> R
         .ok_or_else(|| RunError::Dataset(format!("{}: no Z channel", exr.display())))?
         .to_vec();
     let surface = range.iter().map(|z| z.is_finite() && *z > 0.0).collect();
+    let flat_name = format!("{name}_flat.exr");
+    let flicker_free = match record.files.iter().find(|f| f.path == flat_name) {
+        Some(_) => {
+            let path = dir.join(&flat_name);
+            let mut img = Image::read_exr(&path)
+                .and_then(|all| all.rgb_layer(""))
+                .map_err(|e| RunError::Dataset(format!("{}: {e}", path.display())))?;
+            for c in 0..3 {
+                for v in img.plane_at_mut(c) {
+                    *v *= exposure;
+                }
+            }
+            Some(img)
+        }
+        None => None,
+    };
     let p = &record.parameters;
     let text = |k: &str| p.get(k).and_then(|v| v.as_str()).unwrap_or("-").to_string();
     Ok(Frame {
@@ -313,6 +332,7 @@ pub fn read_frame(dir: &Path, record: &turbid_render::dataset::FrameRecord) -> R
         range,
         surface,
         sidecar,
+        flicker_free,
     })
 }
 

@@ -297,8 +297,33 @@ pub fn run_single(
     Ok(s)
 }
 
+/// Adds `psnr_flicker_free` (the image against the frame's flicker-free truth) where the frame
+/// has that truth.
+fn score_flicker(
+    frame: &Frame,
+    image: &Image,
+    metrics: &mut BTreeMap<String, f64>,
+    failures: &mut Vec<String>,
+    what: &str,
+) {
+    let Some(truth) = &frame.flicker_free else { return };
+    let inputs = MetricInputs {
+        image: Some(image),
+        flicker_free: Some(truth),
+        ..Default::default()
+    };
+    match Metric::FlickerFreePsnr.evaluate(&inputs) {
+        Ok(v) if v.is_finite() => {
+            metrics.insert(Metric::FlickerFreePsnr.name().to_string(), v);
+        }
+        Ok(v) => failures.push(format!("{what}: {} is {v}", Metric::FlickerFreePsnr.name())),
+        Err(e) => failures.push(format!("{what}: {}: {e}", Metric::FlickerFreePsnr.name())),
+    }
+}
+
 /// Runs the sequence algorithms of `algorithms` on a sequence dataset (all frames at once,
-/// homographies estimated by the algorithm) and scores every output frame.
+/// homographies estimated by the algorithm) and scores every output frame (and, where
+/// the frames have their flicker-free truth, `psnr_flicker_free`).
 pub fn run_sequence(ds: &Prepared, algorithms: &[Algorithm], out: &Path) -> Result<Scored, RunError> {
     let mut s = Scored::default();
     let frames = ds
@@ -311,7 +336,9 @@ pub fn run_sequence(ds: &Prepared, algorithms: &[Algorithm], out: &Path) -> Resu
         return Ok(s);
     }
     for f in &frames {
-        let metrics = score(f, &f.image, None, &mut s.failures, &format!("{}/{INPUT}", f.name));
+        let what = format!("{}/{INPUT}", f.name);
+        let mut metrics = score(f, &f.image, None, &mut s.failures, &what);
+        score_flicker(f, &f.image, &mut metrics, &mut s.failures, &what);
         s.records.push(record(f, &ds.name, INPUT, 0.0, metrics));
     }
     let images: Vec<Image> = frames.iter().map(|f| f.image.clone()).collect();
@@ -323,7 +350,9 @@ pub fn run_sequence(ds: &Prepared, algorithms: &[Algorithm], out: &Path) -> Resu
         match result {
             Ok(o) => {
                 for (f, img) in frames.iter().zip(&o.images) {
-                    let metrics = score(f, img, None, &mut s.failures, &format!("{}/{}", f.name, a.name()));
+                    let what = format!("{}/{}", f.name, a.name());
+                    let mut metrics = score(f, img, None, &mut s.failures, &what);
+                    score_flicker(f, img, &mut metrics, &mut s.failures, &what);
                     s.records
                         .push(record(f, &ds.name, a.name(), secs / frames.len() as f64, metrics));
                 }
@@ -381,6 +410,7 @@ mod tests {
             range: vec![2.0; n],
             surface: vec![true; n],
             sidecar: serde_json::Value::Null,
+            flicker_free: None,
         };
         (frame, a, t, ill)
     }

@@ -222,6 +222,11 @@ impl DatasetPlan {
                 .to_array();
             desc.camera.up = DVec3::from_array(t.up).as_vec3().to_array();
             params.insert("camera.trajectory_s".into(), json!(s));
+            if let (Some(fps), Some(surface)) = (t.fps, desc.surface.as_mut()) {
+                let time = surface.time_s as f64 + index as f64 / fps;
+                surface.time_s = time as f32;
+                params.insert("surface.time_s".into(), json!(time));
+            }
         }
         params.insert("camera.position".into(), json!(desc.camera.position));
         params.insert("camera.look_at".into(), json!(desc.camera.look_at));

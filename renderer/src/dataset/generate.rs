@@ -26,7 +26,7 @@ use super::frame::FramePlan;
 use super::manifest::{FileRecord, FrameRecord, MANIFEST_FORMAT, Manifest, ShardRecord};
 use super::spec::DatasetPlan;
 use super::truth::{board_corners, plane_homography};
-use crate::build::build_scene;
+use crate::build::{build_scene, make_flicker_free};
 use crate::integrator::IntegratorSettings;
 use crate::output::{PoseRecord, write_frame};
 use crate::render::{RenderOptions, render};
@@ -200,7 +200,7 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
     for &index in &todo {
         let t0 = Instant::now();
         let frame = plan.frame(index);
-        let scene = build_scene(&frame.description, &plan.scene_path)?;
+        let mut scene = build_scene(&frame.description, &plan.scene_path)?;
         let r = &frame.description.render;
         let render_options = RenderOptions {
             spp: r.spp,
@@ -233,6 +233,26 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
         ];
         if scene.sensor.is_some_and(|s| s.jpeg_quality.is_some()) {
             names.push(format!("{}.jpg", frame.name));
+        }
+        // A sequence over waves: the same frame under the flat mean surface, the flicker-free truth.
+        if plan.spec.camera.trajectory.as_ref().is_some_and(|t| t.fps.is_some())
+            && make_flicker_free(&frame.description, &plan.scene_path, &mut scene)?
+        {
+            let flat = render(&scene, &render_options).map_err(|e| DatasetError::Output {
+                dir: dir.clone(),
+                message: format!("could not start the render threads: {e}"),
+            })?;
+            let flat_name = format!("{}_flat", frame.name);
+            write_frame(
+                dir,
+                &flat_name,
+                &flat,
+                &scene,
+                &frame.description,
+                &plan.scene_path,
+                &render_options,
+            )?;
+            names.extend(["exr", "png", "json"].map(|e| format!("{flat_name}.{e}")));
         }
         if plan.spec.camera.trajectory.is_some() && reference.is_none() {
             reference = Some(if index == 0 {

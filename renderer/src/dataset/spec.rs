@@ -200,6 +200,12 @@ pub struct TrajectorySection {
     /// registration truth (pinhole cameras without housing only).
     #[serde(default)]
     pub registration_plane_z: Option<f64>,
+    /// Frames per second: frame `i` is at time `i / fps` s, and the base scene's sea surface
+    /// (`[surface]`, at its `time_s` + i/fps) evolves with it; a scene with waves then also gets
+    /// each frame's flicker-free truth `NAME_flat.*`. Absent: every frame sees the surface at its
+    /// `time_s` (the waves frozen), and no flicker-free truth is written.
+    #[serde(default)]
+    pub fps: Option<f64>,
 }
 
 fn y_up() -> [f64; 3] {
@@ -662,6 +668,14 @@ impl DatasetPlan {
             }
             if len == 0.0 {
                 return Err(err("camera.trajectory.look_direction", "must not be zero".into()));
+            }
+            if let Some(fps) = t.fps
+                && !(fps > 0.0 && fps <= 10_000.0)
+            {
+                return Err(err(
+                    "camera.trajectory.fps",
+                    format!("{fps} must lie in (0, 10000] frames per second"),
+                ));
             }
         }
         for (i, l) in w.levels.iter().enumerate() {
