@@ -142,7 +142,7 @@ fn unknown_algorithms_and_suites_are_refused() {
 fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let algs = "grey-world,dcp,zhang-brown,flatport";
+    let algs = "grey-world,dcp,sun-flicker,zhang-brown,flatport";
     let o = turbid()
         .args(["bench", "--suite", "tiny", "--algorithms", algs, "--out"])
         .arg(&a)
@@ -164,17 +164,32 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
         .arg("--dataset")
         .arg(a.join("datasets/enhance-small"))
         .arg("--dataset")
+        .arg(a.join("datasets/colorchecker-ranges"))
+        .arg("--dataset")
+        .arg(a.join("datasets/flicker-seq"))
+        .arg("--dataset")
         .arg(a.join("datasets/calib-flatport"))
         .output()
         .expect("turbid runs");
     assert!(o.status.success(), "{}", text(&o));
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(b.join("results.json")).expect("results")).expect("JSON");
-    for d in results["datasets"].as_array().expect("datasets") {
-        if d["name"] == "enhance-small" || d["name"] == "calib-flatport" {
-            assert_eq!(d["rendered"], 0, "{d}");
-        }
+    let datasets = results["datasets"].as_array().expect("datasets");
+    assert_eq!(datasets.len(), 4, "{datasets:?}");
+    for d in datasets {
+        assert_eq!(d["rendered"], 0, "{d}");
     }
+    // The chart's frames are scored by their patches, the sequence against its flicker-free truth.
+    let records = results["enhancement"].as_array().expect("records");
+    let scored = |dataset: &str, metric: &str| {
+        records
+            .iter()
+            .filter(|r| r["dataset"] == dataset)
+            .any(|r| r["metrics"][metric].as_f64().is_some_and(f64::is_finite))
+    };
+    assert!(scored("colorchecker-ranges", "checker_ciede2000_d65"));
+    assert!(scored("colorchecker-ranges", "checker_grey_angular_error"));
+    assert!(scored("flicker-seq", "psnr_flicker_free"));
     let algorithms: Vec<&str> = results["enhancement"]
         .as_array()
         .expect("records")

@@ -158,6 +158,7 @@ fn registry_evaluates_each_metric_from_its_inputs() {
         illuminant_map_estimate: Some(&a),
         illuminant_map_truth: Some(&b),
         mask: None,
+        chart: None,
         patches: Some(&patches),
     };
     for m in Metric::ALL {

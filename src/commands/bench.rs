@@ -31,7 +31,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',')]
     pub algorithms: Option<Vec<String>>,
     /// A dataset folder (with a manifest.json) to score instead of rendering the suite's
-    /// dataset of the same kind (single images, sequence or calibration views); repeatable.
+    /// datasets of the same kind (single images, sequence or calibration views); repeatable.
     #[arg(long)]
     pub dataset: Vec<PathBuf>,
     /// Output folder of the suite: results.json, report.md, report.html, images, plots and the

@@ -15,6 +15,7 @@
 pub mod angular;
 pub mod backscatter;
 pub mod calibration;
+pub mod checker;
 pub mod ciede2000;
 pub mod color;
 pub mod psnr;

@@ -74,6 +74,9 @@ pub struct MetricInputs<'a> {
     pub illuminant_map_truth: Option<&'a Image>,
     /// Pixels to score (row-major, one per pixel) for the masked metrics; `None` scores all.
     pub mask: Option<&'a [bool]>,
+    /// A colour checker's visible patches and reference colours, for
+    /// [`Metric::CheckerCiede2000D65`] and [`Metric::CheckerGreyAngularError`].
+    pub chart: Option<&'a super::checker::ChartPatches>,
     /// Colour-checker patches in `image` and `reference` for [`Metric::CheckerCiede2000`].
     pub patches: Option<&'a [PatchRect]>,
 }
@@ -93,6 +96,11 @@ pub enum Metric {
     Ciede2000,
     /// `checker_ciede2000`: mean over `patches` of the patch ΔE00 of `image` vs `reference`.
     CheckerCiede2000,
+    /// `checker_ciede2000_d65`: mean ΔE00 of the chart's patches against their D65 reference
+    /// CIELAB, exposure normalised on the grey patches ([`super::checker`]).
+    CheckerCiede2000D65,
+    /// `checker_grey_angular_error`: mean degrees between the grey patches and neutral.
+    CheckerGreyAngularError,
     /// `angular_error`: degrees between `illuminant_estimate` and `illuminant_truth`.
     AngularError,
     /// `angular_error_map`: mean per-pixel degrees between the illuminant maps (masked).
@@ -111,12 +119,14 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order reports list them.
-    pub const ALL: [Metric; 14] = [
+    pub const ALL: [Metric; 16] = [
         Metric::Psnr,
         Metric::FlickerFreePsnr,
         Metric::Ssim,
         Metric::Ciede2000,
         Metric::CheckerCiede2000,
+        Metric::CheckerCiede2000D65,
+        Metric::CheckerGreyAngularError,
         Metric::AngularError,
         Metric::AngularErrorMap,
         Metric::TransmissionRmse,
@@ -136,6 +146,8 @@ impl Metric {
             Metric::Ssim => "ssim",
             Metric::Ciede2000 => "ciede2000",
             Metric::CheckerCiede2000 => "checker_ciede2000",
+            Metric::CheckerCiede2000D65 => "checker_ciede2000_d65",
+            Metric::CheckerGreyAngularError => "checker_grey_angular_error",
             Metric::AngularError => "angular_error",
             Metric::AngularErrorMap => "angular_error_map",
             Metric::TransmissionRmse => "transmission_rmse",
@@ -167,8 +179,8 @@ impl Metric {
     pub fn unit(self) -> &'static str {
         match self {
             Metric::Psnr | Metric::FlickerFreePsnr => "dB",
-            Metric::AngularError | Metric::AngularErrorMap => "deg",
-            Metric::Ciede2000 | Metric::CheckerCiede2000 => "ΔE00",
+            Metric::AngularError | Metric::AngularErrorMap | Metric::CheckerGreyAngularError => "deg",
+            Metric::Ciede2000 | Metric::CheckerCiede2000 | Metric::CheckerCiede2000D65 => "ΔE00",
             _ => "",
         }
     }
@@ -214,6 +226,18 @@ impl Metric {
             )?
             .mean),
             Metric::Ciede2000 => mean_ciede2000(need(inputs.image, "image")?, need(inputs.reference, "reference")?),
+            Metric::CheckerCiede2000D65 | Metric::CheckerGreyAngularError => {
+                let chart = inputs.chart.ok_or(EvalError::MissingInput {
+                    metric: self.name().into(),
+                    input: "chart",
+                })?;
+                let image = need(inputs.image, "image")?;
+                if self == Metric::CheckerCiede2000D65 {
+                    super::checker::checker_ciede2000_d65(image, chart)
+                } else {
+                    super::checker::checker_grey_angular_error(image, chart)
+                }
+            }
             Metric::CheckerCiede2000 => {
                 let patches = inputs.patches.ok_or(EvalError::MissingInput {
                     metric: self.name().into(),

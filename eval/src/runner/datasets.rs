@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use turbid_core::Image;
+
+use crate::metrics::checker::ChartPatches;
 use turbid_render::dataset::{DatasetPlan, GenerateOptions, Manifest, generate};
 
 use super::RunError;
@@ -81,6 +83,15 @@ pub const FLICKER_SEQ: Preset = Preset {
     scene_file: "flicker-plain.toml",
     scene: include_str!("../../../scenes/flicker-plain.toml"),
     role: Role::Sequence,
+};
+
+/// `scenes/datasets/colorchecker-ranges.toml` on `scenes/sandy-plain.toml`.
+pub const COLORCHECKER_RANGES: Preset = Preset {
+    name: "colorchecker-ranges",
+    spec: include_str!("../../../scenes/datasets/colorchecker-ranges.toml"),
+    scene_file: "sandy-plain.toml",
+    scene: include_str!("../../../scenes/sandy-plain.toml"),
+    role: Role::Enhancement,
 };
 
 /// `scenes/datasets/calib-flatport.toml` on `scenes/calib-board.toml`.
@@ -267,6 +278,31 @@ pub struct Frame {
     /// A sequence frame's flicker-free truth (`NAME_flat.exr`'s I, exposed like `image`), when
     /// the dataset has one.
     pub flicker_free: Option<Image>,
+    /// The colour checker's visible patches (from `NAME.truth.json`), when the dataset has one.
+    pub chart: Option<ChartPatches>,
+}
+
+/// The visible patches of `truth["color_checker"]`, or `None` without a chart or without any
+/// patch fully in view.
+fn chart_from_truth(truth: &serde_json::Value, width: usize, height: usize) -> Option<ChartPatches> {
+    let patches = truth.get("color_checker")?.get("patches")?.as_array()?;
+    let quads: Vec<(u32, [[f64; 2]; 4], [f64; 3])> = patches
+        .iter()
+        .filter(|p| p["in_image"].as_bool() == Some(true))
+        .filter_map(|p| {
+            let id = p["id"].as_u64()? as u32;
+            let corner = |k: usize| -> Option<[f64; 2]> {
+                let c = p["pixel_quad"].get(k)?.as_array()?;
+                Some([c.first()?.as_f64()?, c.get(1)?.as_f64()?])
+            };
+            let quad = [corner(0)?, corner(1)?, corner(2)?, corner(3)?];
+            let s = p["srgb_d65"].as_array()?;
+            let srgb = [s.first()?.as_f64()?, s.get(1)?.as_f64()?, s.get(2)?.as_f64()?];
+            Some((id, quad, srgb))
+        })
+        .collect();
+    let chart = ChartPatches::from_quads(&quads, width, height);
+    (!chart.rects.is_empty()).then_some(chart)
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value, RunError> {
@@ -316,6 +352,11 @@ pub fn read_frame(dir: &Path, record: &turbid_render::dataset::FrameRecord) -> R
         }
         None => None,
     };
+    let truth_name = format!("{name}.truth.json");
+    let chart = match record.files.iter().any(|f| f.path == truth_name) {
+        true => chart_from_truth(&read_json(&dir.join(&truth_name))?, all.width(), all.height()),
+        false => None,
+    };
     let p = &record.parameters;
     let text = |k: &str| p.get(k).and_then(|v| v.as_str()).unwrap_or("-").to_string();
     Ok(Frame {
@@ -333,6 +374,7 @@ pub fn read_frame(dir: &Path, record: &turbid_render::dataset::FrameRecord) -> R
         surface,
         sidecar,
         flicker_free,
+        chart,
     })
 }
 

@@ -112,6 +112,14 @@ pub fn score(
     for metric in IMAGE_METRICS {
         eval(metric, &base);
     }
+    if let Some(chart) = &frame.chart {
+        let inputs = MetricInputs {
+            chart: Some(chart),
+            ..base
+        };
+        eval(Metric::CheckerCiede2000D65, &inputs);
+        eval(Metric::CheckerGreyAngularError, &inputs);
+    }
     let Some(o) = estimates else { return m };
     if !frame.surface.iter().any(|&s| s) {
         return m;
@@ -411,6 +419,7 @@ mod tests {
             surface: vec![true; n],
             sidecar: serde_json::Value::Null,
             flicker_free: None,
+            chart: None,
         };
         (frame, a, t, ill)
     }

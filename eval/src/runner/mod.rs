@@ -5,11 +5,15 @@
 //! Suites (every seed fixed, so a suite gives the same scores on every run and machine, and the
 //! regression gate can hold them):
 //!
-//! | suite | enhance-small | flicker-seq | calib-flatport | on 2 cores |
-//! |---|---|---|---|---|
-//! | `tiny` | 8 frames, 48×36, 4 spp | 4 frames, 48×36, 4 spp | 4 views, 160×120, 8 spp | seconds (tests) |
-//! | `quick` | 24 frames (4 waters × 3 ranges × 2 lights), 64×48, 8 spp | 8 frames, 64×48, 8 spp | 12 views, 160×120, 16 spp | about a minute (CI) |
-//! | `full` | the presets as they are (24 frames, 80×60, 16 spp) | 24 frames, 80×60, 16 spp | 12 views, 160×120, 64 spp | a few minutes (`turbid demo`) |
+//! | suite | enhance-small | flicker-seq | colorchecker-ranges | calib-flatport | on 2 cores |
+//! |---|---|---|---|---|---|
+//! | `tiny` | 8 frames, 48×36, 4 spp | 4 frames, 48×36, 4 spp | 4 frames, 96×72, 4 spp | 4 views, 160×120, 8 spp | seconds (tests) |
+//! | `quick` | 24 frames (4 waters × 3 ranges × 2 lights), 64×48, 8 spp | 8 frames, 64×48, 8 spp | 12 frames (4 waters × 3 ranges), 128×96, 8 spp | 12 views, 160×120, 16 spp | about a minute (CI) |
+//! | `full` | the presets as they are (24 frames, 80×60, 16 spp) | 24 frames, 80×60, 16 spp | 12 frames, 160×120, 32 spp | 12 views, 160×120, 64 spp | a few minutes (`turbid demo`) |
+//!
+//! flicker-seq frames are also scored against their flicker-free truth (`psnr_flicker_free`);
+//! colorchecker-ranges frames by the chart's patches (`checker_ciede2000_d65`,
+//! `checker_grey_angular_error`, [`crate::metrics::checker`]).
 
 pub mod calibration;
 pub mod datasets;
@@ -22,7 +26,7 @@ use turbid_enhance::Algorithm;
 
 pub use crate::error::RunError;
 use crate::results::{BenchResults, DatasetRun, RESULTS_FORMAT, Timings, aggregate, gated_scores};
-use datasets::{CALIB_FLATPORT, ENHANCE_SMALL, FLICKER_SEQ, Prepared, Role, Sized};
+use datasets::{CALIB_FLATPORT, COLORCHECKER_RANGES, ENHANCE_SMALL, FLICKER_SEQ, Prepared, Role, Sized};
 
 /// A benchmark suite: which datasets, at which size.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,16 +73,19 @@ impl Suite {
             Suite::Tiny => vec![
                 s(ENHANCE_SMALL, Some(8), Some([48, 36]), Some(4)),
                 s(FLICKER_SEQ, Some(4), Some([48, 36]), Some(4)),
+                s(COLORCHECKER_RANGES, Some(4), Some([96, 72]), Some(4)),
                 s(CALIB_FLATPORT, Some(4), None, Some(8)),
             ],
             Suite::Quick => vec![
                 s(ENHANCE_SMALL, None, Some([64, 48]), Some(8)),
                 s(FLICKER_SEQ, Some(8), Some([64, 48]), Some(8)),
+                s(COLORCHECKER_RANGES, None, Some([128, 96]), Some(8)),
                 s(CALIB_FLATPORT, None, None, Some(16)),
             ],
             Suite::Full => vec![
                 s(ENHANCE_SMALL, None, None, None),
                 s(FLICKER_SEQ, None, None, None),
+                s(COLORCHECKER_RANGES, None, None, None),
                 s(CALIB_FLATPORT, None, None, None),
             ],
         }
@@ -92,7 +99,7 @@ pub struct BenchOptions {
     pub suite: Suite,
     /// Only these algorithms and calibration methods (`None`: all).
     pub algorithms: Option<Vec<String>>,
-    /// Dataset folders to use instead of rendering the suite's dataset of the same role.
+    /// Dataset folders to use instead of rendering the suite's datasets of the same role.
     pub datasets: Vec<PathBuf>,
     /// The output folder (results, report, images; rendered datasets under `datasets/`).
     pub out: PathBuf,
@@ -147,11 +154,8 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     let mut prepared: Vec<Prepared> = Vec::new();
     for d in &options.datasets {
         let p = datasets::existing(d)?;
-        if prepared.iter().any(|q| q.role == p.role) {
-            return Err(RunError::Invalid(format!(
-                "two --dataset folders of the role {}: give one per role",
-                p.role.as_str()
-            )));
+        if prepared.iter().any(|q| q.dir == p.dir) {
+            return Err(RunError::Invalid(format!("--dataset {} given twice", d.display())));
         }
         prepared.push(p);
     }
@@ -161,9 +165,11 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
         Role::Sequence => algorithms.iter().any(|a| a.is_sequence()),
         Role::Calibration => !methods.is_empty(),
     };
+    let given: Vec<Role> = prepared.iter().map(|p| p.role).collect();
     for sized in options.suite.datasets() {
-        // A dataset given, or nothing selected that would run on it: nothing to render.
-        if prepared.iter().any(|p| p.role == sized.preset.role) || !wanted(sized.preset.role) {
+        // A dataset of this role given (it replaces all of the suite's of that role), or nothing
+        // selected that would run on it: nothing to render.
+        if given.contains(&sized.preset.role) || !wanted(sized.preset.role) {
             continue;
         }
         say(
