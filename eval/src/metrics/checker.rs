@@ -38,6 +38,17 @@ pub struct ChartPatches {
     pub srgb_d65: Vec<[f64; 3]>,
 }
 
+/// One patch as projected into a frame (from `NAME.truth.json`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatchQuad {
+    /// Chart id, 1–24.
+    pub id: u32,
+    /// Its four pixel corners, in order around the patch.
+    pub corners: [[f64; 2]; 4],
+    /// Its reference linear sRGB under D65.
+    pub srgb_d65: [f64; 3],
+}
+
 /// Rec. 709 / sRGB luminance of linear RGB.
 fn luminance(rgb: [f64; 3]) -> f64 {
     0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]
@@ -48,9 +59,14 @@ impl ChartPatches {
     /// patch; `None` for a patch not fully in view): each becomes the largest square of whole
     /// pixels centred on the quad's centroid that stays inside 80 % of the quad's inscribed
     /// circle. Patches smaller than a pixel that way are left out.
-    pub fn from_quads(quads: &[(u32, [[f64; 2]; 4], [f64; 3])], width: usize, height: usize) -> ChartPatches {
+    pub fn from_quads(quads: &[PatchQuad], width: usize, height: usize) -> ChartPatches {
         let mut out = ChartPatches::default();
-        for &(id, q, srgb) in quads {
+        for &PatchQuad {
+            id,
+            corners: q,
+            srgb_d65: srgb,
+        } in quads
+        {
             let c = [
                 0.25 * q.iter().map(|p| p[0]).sum::<f64>(),
                 0.25 * q.iter().map(|p| p[1]).sum::<f64>(),
@@ -170,7 +186,11 @@ mod tests {
             } else {
                 reference(k)
             };
-            quads.push((k as u32 + 1, [[x0, y0], [x1, y0], [x1, y1], [x0, y1]], srgb));
+            quads.push(PatchQuad {
+                id: k as u32 + 1,
+                corners: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+                srgb_d65: srgb,
+            });
         }
         let img = Image::from_interleaved_rgb(w, h, &rgb).expect("image");
         (img, ChartPatches::from_quads(&quads, w, h))

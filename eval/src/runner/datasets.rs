@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use turbid_core::Image;
 
-use crate::metrics::checker::ChartPatches;
+use crate::metrics::checker::{ChartPatches, PatchQuad};
 use turbid_render::dataset::{DatasetPlan, GenerateOptions, Manifest, generate};
 
 use super::RunError;
@@ -286,7 +286,7 @@ pub struct Frame {
 /// patch fully in view.
 fn chart_from_truth(truth: &serde_json::Value, width: usize, height: usize) -> Option<ChartPatches> {
     let patches = truth.get("color_checker")?.get("patches")?.as_array()?;
-    let quads: Vec<(u32, [[f64; 2]; 4], [f64; 3])> = patches
+    let quads: Vec<PatchQuad> = patches
         .iter()
         .filter(|p| p["in_image"].as_bool() == Some(true))
         .filter_map(|p| {
@@ -298,7 +298,11 @@ fn chart_from_truth(truth: &serde_json::Value, width: usize, height: usize) -> O
             let quad = [corner(0)?, corner(1)?, corner(2)?, corner(3)?];
             let s = p["srgb_d65"].as_array()?;
             let srgb = [s.first()?.as_f64()?, s.get(1)?.as_f64()?, s.get(2)?.as_f64()?];
-            Some((id, quad, srgb))
+            Some(PatchQuad {
+                id,
+                corners: quad,
+                srgb_d65: srgb,
+            })
         })
         .collect();
     let chart = ChartPatches::from_quads(&quads, width, height);
