@@ -8,25 +8,25 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use turbid_render::sun::caustics::{CausticField, CausticSettings};
 use turbid_render::sun::solar::Sun;
 use turbid_render::sun::surface::WaterIndex;
-use turbid_render::sun::waves::{PhillipsSea, WaveField};
+use turbid_render::sun::waves::{SeaParams, WaveField, WaveSpectrum, capillary_max_index};
 
 fn surface(c: &mut Criterion) {
-    let field = WaveField::phillips(&PhillipsSea {
+    let field = WaveField::new(&SeaParams {
         wind_m_s: 5.0,
         wind_direction: 0.5,
         tile_m: 2.0,
-        max_index: 64,
-        components: 256,
+        max_index: capillary_max_index(2.0),
+        spectrum: WaveSpectrum::Phillips,
         seed: 7,
     });
     let sun = Sun::new(65f32.to_radians(), 0.35, 0.53f32.to_radians(), 900.0);
     let n = WaterIndex::SEA_WATER.relative(550.0);
     let mut g = c.benchmark_group("sun");
     g.sample_size(10);
-    g.bench_function("wave_grid_256", |b| {
-        b.iter(|| black_box(field.grid(black_box(0.3), 256)))
+    g.bench_function("wave_grid_fft", |b| {
+        b.iter(|| black_box(field.grid(black_box(0.3), field.grid_nodes())))
     });
-    let grid = field.grid(0.3, 256);
+    let grid = field.grid(0.3, field.grid_nodes());
     let settings = CausticSettings {
         cells: 256,
         levels: 24,

@@ -852,18 +852,37 @@ pub fn sun_sky(
     if !(surface.tile_m > 0.0 && surface.tile_m <= 1000.0) {
         return Err(ctx.err("surface.tile_m", format!("{} must lie in (0, 1000] m", surface.tile_m)));
     }
-    if !(1..=256).contains(&surface.max_wave_index) {
-        return Err(ctx.err(
-            "surface.max_wave_index",
-            format!("{} must be between 1 and 256", surface.max_wave_index),
-        ));
-    }
-    if !(1..=4096).contains(&surface.components) {
-        return Err(ctx.err(
-            "surface.components",
-            format!("{} must be between 1 and 4096", surface.components),
-        ));
-    }
+    let max_index = match surface.max_wave_index {
+        Some(m) if !(1..=waves::MAX_WAVE_INDEX).contains(&m) => {
+            return Err(ctx.err(
+                "surface.max_wave_index",
+                format!("{m} must be between 1 and {}", waves::MAX_WAVE_INDEX),
+            ));
+        }
+        Some(m) => m,
+        None => waves::capillary_max_index(surface.tile_m),
+    };
+    let spectrum = match surface.waves {
+        WavesKind::Jonswap => {
+            if !(surface.fetch_km > 0.0 && surface.fetch_km <= 10_000.0) {
+                return Err(ctx.err(
+                    "surface.fetch_km",
+                    format!("{} must lie in (0, 10000] km", surface.fetch_km),
+                ));
+            }
+            if !(surface.jonswap_gamma >= 1.0 && surface.jonswap_gamma <= 10.0) {
+                return Err(ctx.err(
+                    "surface.jonswap_gamma",
+                    format!("{} must lie in [1, 10]", surface.jonswap_gamma),
+                ));
+            }
+            waves::WaveSpectrum::Jonswap {
+                fetch_m: surface.fetch_km * 1000.0,
+                gamma: surface.jonswap_gamma,
+            }
+        }
+        _ => waves::WaveSpectrum::Phillips,
+    };
     let c = desc.caustics.clone().unwrap_or_default();
     if !(4..=4096).contains(&c.cells) {
         return Err(ctx.err("caustics.cells", format!("{} must be between 4 and 4096", c.cells)));
@@ -891,12 +910,12 @@ pub fn sun_sky(
         None if lowest_z.is_finite() => lowest_z - 0.05,
         None => surface_z - 10.0,
     };
-    let field = waves::WaveField::phillips(&waves::PhillipsSea {
+    let field = waves::WaveField::new(&waves::SeaParams {
         wind_m_s: surface.wind_m_s,
         wind_direction: surface.wind_direction_deg.to_radians(),
         tile_m: surface.tile_m,
-        max_index: surface.max_wave_index,
-        components: surface.components as usize,
+        max_index,
+        spectrum,
         seed: surface.wave_seed,
     });
     let settings = CausticSettings {

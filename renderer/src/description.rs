@@ -79,13 +79,15 @@ pub enum WavesKind {
     Flat,
     /// Linear waves with a Phillips spectrum (see [`crate::sun::waves`]).
     Phillips,
+    /// Linear waves with a fetch-limited JONSWAP spectrum (see [`crate::sun::waves`]).
+    Jonswap,
 }
 
 /// `[surface]`: the sea surface (its mean level is `water.surface_z`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SurfaceSection {
-    /// `"flat"` or `"phillips"`.
+    /// `"flat"`, `"phillips"` or `"jonswap"`.
     pub waves: WavesKind,
     /// Wind speed, m/s, in (0, 30].
     pub wind_m_s: f32,
@@ -95,10 +97,13 @@ pub struct SurfaceSection {
     pub tile_m: f32,
     /// Seed of the wave amplitudes and phases.
     pub wave_seed: u64,
-    /// Largest lattice index of a wave vector (the shortest wave is tile_m / max_wave_index).
-    pub max_wave_index: u32,
-    /// Wave components kept.
-    pub components: u32,
+    /// Largest wave-vector length in lattice units (the shortest wave is tile_m / max_wave_index);
+    /// default: the capillary–gravity transition, 363 rad/m.
+    pub max_wave_index: Option<u32>,
+    /// JONSWAP fetch, km.
+    pub fetch_km: f32,
+    /// JONSWAP peak enhancement factor γ.
+    pub jonswap_gamma: f32,
     /// Time of the surface, seconds (a sequence adds frame / fps).
     pub time_s: f32,
 }
@@ -111,8 +116,9 @@ impl Default for SurfaceSection {
             wind_direction_deg: 0.0,
             tile_m: 2.0,
             wave_seed: 0,
-            max_wave_index: 64,
-            components: 256,
+            max_wave_index: None,
+            fetch_km: 10.0,
+            jonswap_gamma: crate::sun::waves::JONSWAP_GAMMA,
             time_s: 0.0,
         }
     }

@@ -14,16 +14,16 @@ use turbid_render::sun::caustics::{CausticField, CausticSettings};
 use turbid_render::sun::sky::Sky;
 use turbid_render::sun::solar::Sun;
 use turbid_render::sun::surface::WaterIndex;
-use turbid_render::sun::waves::{PhillipsSea, WaveField};
+use turbid_render::sun::waves::{SeaParams, WaveField, WaveSpectrum, capillary_max_index};
 use turbid_render::sun::{SeaSurface, SunSky};
 
-fn sea(seed: u64) -> PhillipsSea {
-    PhillipsSea {
+fn sea(seed: u64) -> SeaParams {
+    SeaParams {
         wind_m_s: 5.0,
         wind_direction: 0.3,
         tile_m: 2.0,
-        max_index: 64,
-        components: 256,
+        max_index: capillary_max_index(2.0),
+        spectrum: WaveSpectrum::Phillips,
         seed,
     }
 }
@@ -205,7 +205,7 @@ fn waves_conserve_the_mean_downwelling_irradiance() {
         Sky::dark(),
         idx,
         5.0,
-        WaveField::phillips(&sea(4)),
+        WaveField::new(&sea(4)),
         0.7,
         0.5,
         &settings,
@@ -256,7 +256,7 @@ wind_m_s = 5.0
 wave_seed = 3
 [caustics]
 cells = 256
-levels = 4
+levels = 2
 photons_per_cell = 4
 depth_m = DEPTH
 [[objects]]
@@ -264,19 +264,26 @@ shape = { type = "rectangle", center = [1.0, 1.0, 0.0], size = [8.0, 8.0] }
 material = { type = "diffuse", albedo = [1.0, 1.0, 1.0] }
 "#;
 
+/// Caustic cells per side of the 2 m tile in the flicker test: 2 mm, below the sun disc's blur at
+/// the shallowest depth (0.53°/n ≈ 6.9 mrad: 7 mm at 1 m) and 8 per shortest (1.73 cm) wave.
+const FLICKER_CELLS: usize = 1024;
+
 /// Flicker contrast std/mean of the irradiance on a flat white floor over space and three times.
-/// The fluctuating part is the unscattered sun through the waves — the caustic field at the floor,
-/// noise-free, times the Beer–Lambert transmittance of the beam (luminance-weighted, 1 nm
-/// quadrature); the mean is the whole light the path tracer brings to the floor (π × the clean
-/// layer's luminance of a white floor: caustic sun, sky and multiply scattered light). The scattered
-/// light's own pattern, blurred over the scattering length, is counted in the mean only.
-fn floor_contrast(water: &str, depth: f32) -> f64 {
+/// The fluctuating part is the unscattered sun through the waves — the caustic field at the floor
+/// times the Beer–Lambert transmittance of the beam (luminance-weighted, 1 nm quadrature); the mean
+/// is the whole light the path tracer brings to the floor (π × the clean layer's luminance of a
+/// white floor: caustic sun, sky and multiply scattered light). The scattered light's own pattern,
+/// blurred over the scattering length, is counted in the mean only. The photon noise of the
+/// caustic field would add to the variance, so the variance is the covariance of two fields traced
+/// with independent photons on the same surface (their noise is uncorrelated): unbiased.
+/// Returns (contrast, the noise-inflated contrast of one field).
+fn floor_contrast(water: &str, depth: f32) -> (f64, f64) {
     let text = FLOOR_SCENE
         .replace("WATER", water)
         .replace("DEPTH", &format!("{depth:.2}"));
     let path = Path::new("floor.toml");
     let mut desc = parse_description(&text, path).expect("valid");
-    let mut direct = Vec::new();
+    let (mut a_all, mut b_all) = (Vec::new(), Vec::new());
     let mut total = 0.0;
     let times = [0.0f32, 0.4, 0.8];
     for t in times {
@@ -301,48 +308,49 @@ fn floor_contrast(water: &str, depth: f32) -> f64 {
             l += 1.0;
         }
         let beam = num / den;
-        let n = 256;
-        for j in 0..n {
-            for i in 0..n {
-                let x = Vec3::new(
-                    (i as f32 + 0.5) * 2.0 / n as f32,
-                    (j as f32 + 0.5) * 2.0 / n as f32,
-                    0.0,
-                );
-                let s = ss.sun_sample(x, &wl).expect("under water");
-                let e_h =
-                    (s.li.x / ss.sun.as_ref().map_or(1.0, |s| s.spectrum.eval(550.0) * s.irradiance) * s.wi.z) as f64;
-                direct.push(e_h * beam);
-            }
+        let SeaSurface::Waves { grid, .. } = &ss.surface else {
+            panic!("waves")
+        };
+        let sun = ss.sun.as_ref().expect("sun");
+        let n = WaterIndex::SEA_WATER.relative(550.0);
+        for (seed, out) in [(11u64, &mut a_all), (12, &mut b_all)] {
+            let settings = CausticSettings {
+                cells: FLICKER_CELLS,
+                levels: 2,
+                photons_per_cell: 4,
+                seed,
+            };
+            let field = CausticField::trace(grid, depth, 0.0, sun, n, &settings);
+            out.extend(field.level(1).iter().map(|&e| e as f64 * beam));
         }
     }
-    let m = direct.iter().sum::<f64>() / direct.len() as f64;
-    let var = direct.iter().map(|v| (v - m).powi(2)).sum::<f64>() / direct.len() as f64;
-    var.sqrt() / total
+    let len = a_all.len() as f64;
+    let (ma, mb) = (a_all.iter().sum::<f64>() / len, b_all.iter().sum::<f64>() / len);
+    let cov = a_all.iter().zip(&b_all).map(|(a, b)| (a - ma) * (b - mb)).sum::<f64>() / len;
+    let var_a = a_all.iter().map(|a| (a - ma).powi(2)).sum::<f64>() / len;
+    (cov.max(0.0).sqrt() / total, var_a.sqrt() / total)
 }
 
-/// Flicker contrast against depth (1, 2, 4, 8 m) in clear water and against turbidity at 2 m.
+/// Flicker contrast against depth (1, 2, 4, 8 m) in clear water and against turbidity at 2 m:
+/// strictly falling in both. Printed as the report's table:
+/// `cargo test --release -p turbid-render --test sun flicker -- --nocapture`.
 #[test]
 fn flicker_contrast_falls_with_depth_and_with_turbidity() {
     let mut depth_curve = Vec::new();
     for d in [1.0f32, 2.0, 4.0, 8.0] {
-        let c = floor_contrast("clear-ocean", d);
-        println!("clear-ocean, depth {d} m: flicker contrast {c:.3}");
+        let (c, noisy) = floor_contrast("clear-ocean", d);
+        println!("clear-ocean, depth {d} m: flicker contrast {c:.4} (one noisy field: {noisy:.4})");
         depth_curve.push(c);
     }
     let mut turbidity_curve = Vec::new();
     for w in ["clear-ocean", "jerlov-3C", "jerlov-9C"] {
-        let c = floor_contrast(w, 2.0);
-        println!("{w}, depth 2 m: flicker contrast {c:.3}");
+        let (c, noisy) = floor_contrast(w, 2.0);
+        println!("{w}, depth 2 m: flicker contrast {c:.4} (one noisy field: {noisy:.4})");
         turbidity_curve.push(c);
     }
-    // Beyond the focusing depth of the shortest waves (~1–2 m for 3 cm waves) the contrast falls
-    // monotonically; above it (1 m) the caustics are still forming, so 1 m is only required to
-    // exceed 8 m. See the module doc of `sun::caustics`.
-    for k in 1..3 {
+    for k in 0..3 {
         assert!(depth_curve[k + 1] < depth_curve[k], "depth curve {depth_curve:?}");
     }
-    assert!(depth_curve[3] < depth_curve[0], "depth curve {depth_curve:?}");
     for k in 0..2 {
         assert!(
             turbidity_curve[k + 1] < turbidity_curve[k],
@@ -356,8 +364,8 @@ fn flicker_contrast_falls_with_depth_and_with_turbidity() {
 /// stratified lattice; the reference has its own seed).
 #[test]
 fn caustic_field_converges_with_photons_per_cell() {
-    let field = WaveField::phillips(&sea(5));
-    let grid = field.grid(0.3, 256);
+    let field = WaveField::new(&sea(5));
+    let grid = field.grid(0.3, field.grid_nodes());
     let s = sun(65.0);
     let n = WaterIndex::SEA_WATER.relative(550.0);
     let settings = |ppc: u32, seed: u64| CausticSettings {
@@ -438,7 +446,7 @@ surface_z = 3.0
 /// The caustic field (and so every frame) is bit-identical whatever the thread count.
 #[test]
 fn caustic_field_is_identical_for_any_thread_count() {
-    let field = WaveField::phillips(&sea(8));
+    let field = WaveField::new(&sea(8));
     let settings = CausticSettings {
         cells: 64,
         levels: 3,
@@ -452,7 +460,7 @@ fn caustic_field_is_identical_for_any_thread_count() {
             .build()
             .expect("pool");
         pool.install(|| {
-            let grid = field.grid(0.5, 128);
+            let grid = field.grid(0.5, field.grid_nodes());
             CausticField::trace(&grid, 2.0, 0.0, &sun(50.0), n, &settings).irradiance
         })
     };

@@ -5,7 +5,7 @@
 //! - [`solar`]: the sun disc (0.53°, ASTM G173 direct spectrum, irradiance in W/m²).
 //! - [`sky`]: a uniform sky with the G173 diffuse spectrum.
 //! - [`surface`]: the interface optics (Fresnel, Snell, n² radiance scaling, the critical angle).
-//! - [`waves`]: the Phillips sea: a periodic, seeded, time-varying height field.
+//! - [`waves`]: the wind sea (Phillips or JONSWAP): a periodic, seeded, time-varying height field.
 //! - [`caustics`]: light tracing of the sun through the waves into a periodic irradiance grid.
 //!
 //! # How it enters the integrator (and why I = D + B and D = J·t still hold)
@@ -48,9 +48,6 @@ use waves::{HeightGrid, WaveField};
 
 /// The reference wavelength of the surface's geometric optics (caustic photons, beam direction), nm.
 pub const REFERENCE_WAVELENGTH_NM: f32 = 550.0;
-
-/// Heights and slopes of the surface per side of the rendering grid.
-pub const HEIGHT_GRID_NODES: usize = 256;
 
 /// The state of the sea surface at one time.
 #[derive(Clone, Debug)]
@@ -139,7 +136,7 @@ impl SunSky {
         }
     }
 
-    /// A Phillips sea at time `t` with the caustic field traced down to `z_bottom`.
+    /// A wind sea at time `t` with the caustic field traced down to `z_bottom`.
     #[allow(clippy::too_many_arguments)]
     pub fn with_waves(
         sun: Option<Sun>,
@@ -151,7 +148,7 @@ impl SunSky {
         z_bottom: f32,
         caustic: &CausticSettings,
     ) -> Self {
-        let grid = field.grid(time_s, HEIGHT_GRID_NODES);
+        let grid = field.grid(time_s, field.grid_nodes());
         let n550 = index.relative(REFERENCE_WAVELENGTH_NM);
         let caustics = sun
             .as_ref()
