@@ -807,16 +807,38 @@ pub fn sun_sky(
     };
     let sky = match &desc.sky {
         Some(s) => {
-            if !(s.irradiance_w_m2 >= 0.0 && s.irradiance_w_m2.is_finite() && s.irradiance_w_m2 <= 1e5) {
+            if let Some(e) = s.irradiance_w_m2
+                && !(e >= 0.0 && e.is_finite() && e <= 1e5)
+            {
                 return Err(ctx.err(
                     "sky.irradiance_w_m2",
-                    format!(
-                        "{} must be finite, non-negative and at most 1e5 W/m^2",
-                        s.irradiance_w_m2
-                    ),
+                    format!("{e} must be finite, non-negative and at most 1e5 W/m^2"),
                 ));
             }
-            Sky::uniform(s.irradiance_w_m2)
+            match s.model {
+                crate::description::SkyModel::Uniform => match s.irradiance_w_m2 {
+                    Some(e) => Sky::uniform(e),
+                    None => {
+                        return Err(ctx.err(
+                            "sky.irradiance_w_m2",
+                            "a uniform sky needs its horizontal irradiance, W/m^2",
+                        ));
+                    }
+                },
+                crate::description::SkyModel::Preetham => {
+                    let (lo, hi) = crate::sun::sky::PREETHAM_TURBIDITY_RANGE;
+                    if !(s.turbidity >= lo && s.turbidity <= hi) {
+                        return Err(ctx.err(
+                            "sky.turbidity",
+                            format!("{} must lie in [{lo}, {hi}] (Preetham's fit)", s.turbidity),
+                        ));
+                    }
+                    let Some(sun) = &sun else {
+                        return Err(ctx.err("sky.model", "a Preetham sky needs a `[sun]` for the sun's position"));
+                    };
+                    Sky::preetham(s.turbidity, sun.to_sun, s.irradiance_w_m2)
+                }
+            }
         }
         None => Sky::dark(),
     };

@@ -62,12 +62,35 @@ fn sun_diameter() -> f32 {
     crate::sun::solar::SUN_ANGULAR_DIAMETER_DEG
 }
 
-/// `[sky]`: a uniform sky (see [`crate::sun::sky`]).
+/// The angular distribution of the sky.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SkyModel {
+    /// The same radiance in every direction.
+    #[default]
+    Uniform,
+    /// Preetham et al. (1999) clear sky of a turbidity (see [`crate::sun::sky`]).
+    Preetham,
+}
+
+/// `[sky]`: the sky (see [`crate::sun::sky`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkySection {
-    /// Diffuse irradiance on a horizontal plane above the water, W/m² (radiance = E/π).
-    pub irradiance_w_m2: f32,
+    /// `"uniform"` or `"preetham"`.
+    #[serde(default)]
+    pub model: SkyModel,
+    /// Diffuse irradiance on a horizontal plane above the water, W/m² (uniform: radiance = E/π).
+    /// Required for a uniform sky; a Preetham sky without it uses the paper's zenith luminance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub irradiance_w_m2: Option<f32>,
+    /// Preetham turbidity T, in [1.7, 10].
+    #[serde(default = "sky_turbidity")]
+    pub turbidity: f32,
+}
+
+fn sky_turbidity() -> f32 {
+    3.0
 }
 
 /// The kind of sea surface.

@@ -421,6 +421,35 @@ surface_z = 3.0
             "caustics.cells",
         ),
         ("[surface]\nwaves = \"phillips\"\n", "surface"),
+        (
+            "[sun]\nelevation_deg = 40.0\n[sky]\nmodel = \"preetham\"\nturbidity = 1.5\n",
+            "sky.turbidity",
+        ),
+        (
+            "[sun]\nelevation_deg = 40.0\n[sky]\nmodel = \"preetham\"\nturbidity = 10.5\n",
+            "sky.turbidity",
+        ),
+        (
+            "[sun]\nelevation_deg = 40.0\n[sky]\nmodel = \"preetham\"\nturbidity = nan\n",
+            "sky.turbidity",
+        ),
+        ("[sky]\nmodel = \"preetham\"\nturbidity = 3.0\n", "sky.model"),
+        (
+            "[sun]\nelevation_deg = 40.0\n[sky]\nmodel = \"uniform\"\n",
+            "sky.irradiance_w_m2",
+        ),
+        (
+            "[sun]\nelevation_deg = 40.0\n[surface]\nwaves = \"jonswap\"\nfetch_km = 0.0\n",
+            "surface.fetch_km",
+        ),
+        (
+            "[sun]\nelevation_deg = 40.0\n[surface]\nwaves = \"jonswap\"\njonswap_gamma = 0.5\n",
+            "surface.jonswap_gamma",
+        ),
+        (
+            "[sun]\nelevation_deg = 40.0\n[surface]\nwaves = \"phillips\"\nmax_wave_index = 300\n",
+            "surface.max_wave_index",
+        ),
     ] {
         let text = format!("{base}{extra}");
         let path = Path::new("bad-sun.toml");
@@ -466,4 +495,172 @@ fn caustic_field_is_identical_for_any_thread_count() {
     };
     let (a, b) = (build(1), build(3));
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
+/// Preetham et al. (1999), Appendix A.2, against values evaluated independently from the paper's
+/// formulas (Python, f64): the Perez luminance coefficients and F at T = 2.5, the zenith luminance
+/// at (T, θ_s) = (2, 0°) and (5, 40°), and the zenith chromaticity at θ_s = 0 (only the matrices'
+/// last column contributes: x = 2·0.00394 + 0.25886, y = 2·0.00516 + 0.26688 at T = 2).
+#[test]
+fn preetham_formulas_match_the_paper() {
+    use turbid_render::sun::sky::{
+        perez, preetham_perez_luminance, preetham_zenith_chromaticity, preetham_zenith_luminance,
+    };
+    let c = preetham_perez_luminance(2.5);
+    for (a, b) in c.iter().zip([-1.01625f32, -0.461, 5.26835, -2.2756, 0.2028]) {
+        assert!((a - b).abs() < 1e-5, "{c:?}");
+    }
+    assert!((perez(&c, 0.5, 0.3) - 2.292_086).abs() < 1e-4);
+    assert!((perez(&c, 1.0, 30f32.to_radians()) - 0.988_399).abs() < 1e-4);
+    let yz = preetham_zenith_luminance(2.0, 0.0);
+    assert!((yz - 15.500_67).abs() < 2e-3, "{yz}");
+    let yz = preetham_zenith_luminance(5.0, 40f32.to_radians());
+    assert!((yz - 14.269_14).abs() < 2e-3, "{yz}");
+    let (x, y) = preetham_zenith_chromaticity(2.0, 0.0);
+    assert!((x - 0.26674).abs() < 1e-5 && (y - 0.27720).abs() < 1e-5, "{x} {y}");
+    // The circumsolar sky is brighter than the zenith, which is brighter than the antisolar sky
+    // at the same zenith angle.
+    let sky = Sky::preetham(3.0, Vec3::new(0.0, 0.6, 0.8), Some(100.0));
+    let p = sky.preetham.as_ref().expect("preetham");
+    let near = p.relative(Vec3::new(0.0, 0.62, 0.78).normalize());
+    let anti = p.relative(Vec3::new(0.0, -0.6, 0.8));
+    assert!(near > 1.0 && 1.0 > anti, "{near} {anti}");
+}
+
+/// A SplitMix64 stream for the tests' own Monte Carlo.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next_f32(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// The Preetham sky's energy: (1) its horizontal irradiance above the water, by a θ–φ midpoint
+/// quadrature of its radiance (1000 × 2000), is the scene's `irradiance_w_m2` within 0.2 %; (2) the
+/// importance-sampled sky next-event estimate just below a flat surface, E = mean(li cos θ_w) over
+/// 400 000 samples at 550 nm, equals the quadrature ∫ T(θ_a) L(ω_a) cos θ_a dω_a (étendue:
+/// n² cos θ_w dω_w = cos θ_a dω_a; Fresnel written out independently) within 4 standard errors, for
+/// a clear (T = 2) and a hazy (T = 8) sky with the sun at 30° elevation.
+#[test]
+fn preetham_sky_irradiance_matches_quadrature() {
+    for t in [2.0f32, 8.0] {
+        let to_sun = turbid_render::sun::solar::direction_from_angles(30f32.to_radians(), 0.7);
+        let sky = Sky::preetham(t, to_sun, Some(120.0));
+        let (nt, np) = (1000usize, 2000usize);
+        let n = n_water(550.0);
+        let (mut e_air, mut e_water) = (0.0f64, 0.0f64);
+        for i in 0..nt {
+            let th = (i as f64 + 0.5) / nt as f64 * std::f64::consts::FRAC_PI_2;
+            let (st, ct) = th.sin_cos();
+            for j in 0..np {
+                let phi = (j as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+                let d = Vec3::new((st * phi.cos()) as f32, (st * phi.sin()) as f32, ct as f32);
+                let l = sky.radiance_toward(d) as f64 * ct * st;
+                e_air += l;
+                e_water += l * (1.0 - fresnel_r(ct, n));
+            }
+        }
+        let dw = std::f64::consts::FRAC_PI_2 / nt as f64 * 2.0 * std::f64::consts::PI / np as f64;
+        let (e_air, e_water) = (e_air * dw, e_water * dw);
+        assert!(
+            (e_air / 120.0 - 1.0).abs() < 2e-3,
+            "T {t}: sky irradiance {e_air} vs 120"
+        );
+
+        let ss = SunSky::new(None, sky, WaterIndex::SEA_WATER, 1.0, SeaSurface::Flat, 0.0);
+        let wl = SampledWavelengths::fixed([550.0; 4]);
+        let mut rng = SplitMix(t as u64);
+        let count = 400_000;
+        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+        for _ in 0..count {
+            let u = glam::Vec2::new(rng.next_f32(), rng.next_f32());
+            let v = ss
+                .sky_sample(Vec3::ZERO, &wl, u)
+                .map_or(0.0, |s| (s.li.x * s.wi.z) as f64 / ss.sky.spectrum.eval(550.0) as f64);
+            sum += v;
+            sum2 += v * v;
+        }
+        let mean = sum / count as f64;
+        let se = ((sum2 / count as f64 - mean * mean) / count as f64).sqrt();
+        println!("Preetham T = {t}: below-surface irradiance {mean:.4} ± {se:.4} (1σ), quadrature {e_water:.4}");
+        assert!((mean - e_water).abs() < 4.0 * se, "T {t}: {mean} ± {se} vs {e_water}");
+    }
+}
+
+/// JONSWAP (Hasselmann et al. 1973): S(ω) peaks at ω_p = 22 (g²/(U F))^(1/3) (argmax on a 10⁻⁴ ω_p
+/// grid), its integral matches an independent Simpson quadrature of the formula written out here
+/// (0.1 %), and the lattice sea's expected variance Σ E[a²]/2 (the directional spectrum, changed
+/// to wave vectors by the dispersion relation and summed over a 400 m tile's lattice) matches the
+/// same 1-D integral over the lattice's band of ω within 1 %.
+#[test]
+fn jonswap_spectrum_peaks_at_its_peak_frequency_and_integrates_correctly() {
+    use turbid_render::sun::waves::{dispersion, jonswap, jonswap_directional, jonswap_peak_frequency};
+    let (u, fetch, gamma) = (8.0f32, 20_000.0f32, 3.3f32);
+    let g = 9.81f64;
+    let wp = 22.0 * (g * g / (u as f64 * fetch as f64)).cbrt();
+    assert!((jonswap_peak_frequency(u, fetch) as f64 / wp - 1.0).abs() < 1e-6);
+    let steps = 20_000;
+    let (mut best, mut arg) = (0.0f32, 0.0f64);
+    for i in 1..steps {
+        let w = wp * (0.5 + 1.5 * i as f64 / steps as f64);
+        let s = jonswap(w as f32, u, fetch, gamma);
+        if s > best {
+            best = s;
+            arg = w;
+        }
+    }
+    assert!((arg / wp - 1.0).abs() < 1e-4 * 1.5 + 1e-6, "peak at {arg} vs ω_p {wp}");
+    // Independent formula (f64) and Simpson's rule.
+    let s_ref = |w: f64| -> f64 {
+        let alpha = 0.076 * ((u * u) as f64 / (fetch as f64 * g)).powf(0.22);
+        let sigma = if w <= wp { 0.07 } else { 0.09 };
+        let r = (-(w - wp).powi(2) / (2.0 * sigma * sigma * wp * wp)).exp();
+        alpha * g * g / w.powi(5) * (-1.25 * (wp / w).powi(4)).exp() * (gamma as f64).powf(r)
+    };
+    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64| -> f64 {
+        let n = 20_000;
+        let h = (b - a) / n as f64;
+        (0..=n)
+            .map(|i| {
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * f(a + i as f64 * h)
+            })
+            .sum::<f64>()
+            * h
+            / 3.0
+    };
+    let (a, b) = (0.3 * wp, 6.0 * wp);
+    let ours = simpson(&|w| jonswap(w as f32, u, fetch, gamma) as f64, a, b);
+    let reference = simpson(&s_ref, a, b);
+    assert!((ours / reference - 1.0).abs() < 1e-3, "{ours} vs {reference}");
+    // The lattice of a 400 m tile up to index 256: k up to 4.02 rad/m.
+    let tile = 400.0f32;
+    let dk = 2.0 * std::f32::consts::PI / tile;
+    let m = 256i32;
+    let wind = glam::Vec2::new(0.6, 0.8);
+    let mut lattice = 0.0f64;
+    for i in -m..=m {
+        for j in -m..=m {
+            let k = glam::Vec2::new(i as f32, j as f32) * dk;
+            if k.length() <= m as f32 * dk * (1.0 + 1e-6) {
+                lattice += (jonswap_directional(k, wind, u, fetch, gamma) * dk * dk) as f64;
+            }
+        }
+    }
+    let band = simpson(&s_ref, 0.05 * wp, dispersion(m as f32 * dk) as f64);
+    println!(
+        "JONSWAP U = {u} m/s, F = {} km: ω_p = {wp:.4} rad/s, lattice variance {lattice:.5} m², ∫S dω {band:.5} m²",
+        fetch / 1000.0
+    );
+    assert!((lattice / band - 1.0).abs() < 0.01, "{lattice} vs {band}");
 }

@@ -3,7 +3,7 @@
 //!
 //! # Parts
 //! - [`solar`]: the sun disc (0.53°, ASTM G173 direct spectrum, irradiance in W/m²).
-//! - [`sky`]: a uniform sky with the G173 diffuse spectrum.
+//! - [`sky`]: a uniform or Preetham (1999) sky with the G173 diffuse spectrum.
 //! - [`surface`]: the interface optics (Fresnel, Snell, n² radiance scaling, the critical angle).
 //! - [`waves`]: the wind sea (Phillips or JONSWAP): a periodic, seeded, time-varying height field.
 //! - [`caustics`]: light tracing of the sun through the waves into a periodic irradiance grid.
@@ -17,9 +17,10 @@
 //!   transmittance to the mean surface and a shadow ray. Flat surface: E_beam = T(θ_a) cos θ_a /
 //!   cos θ_w, exact per wavelength ([`surface::flat_sun_beam`]). Waves: E_beam = Ê_h(x)/|d_z| from
 //!   the caustic grid (its bias is stated in [`caustics`]).
-//! - Sky: directions sampled cosine-weighted inside the largest Snell's window of the rendered
-//!   wavelengths; radiance n²(λ) T(θ_a, λ) L_sky S_sky(λ) (0 outside the window at that λ). The sky
-//!   is seen through the mean (flat) surface: waves barely change a uniform sky's light below.
+//! - Sky: directions sampled inside the largest Snell's window of the rendered wavelengths
+//!   (cosine-weighted for a uniform sky, warped by a table of the sky seen through the window for a
+//!   Preetham sky); radiance n²(λ) T(θ_a, λ) L_sky(θ_a(λ)) S_sky(λ) (0 outside the window at that
+//!   λ). The sky is seen through the mean (flat) surface: waves barely change the sky's light below.
 //! - Paths that reach the surface from below: Fresnel reflection (total outside Snell's window)
 //!   continues the path. Only a purely specular chain from the camera (camera, dielectrics, the
 //!   surface) also collects the sky and the sun disc through the refraction — after a diffuse or
@@ -84,6 +85,102 @@ pub struct SunSky {
     pub(crate) beam_dir: Vec3,
     /// sin² of the largest critical angle over the rendered wavelengths.
     window_sin2: f32,
+    /// Importance sampling of a non-uniform sky inside Snell's window.
+    sky_table: Option<SkyTable>,
+}
+
+/// A piecewise-constant density over the unit square (u = sin²θ_w / sin²θ_window, v = φ/2π) of
+/// the sky's cosine-weighted map into Snell's window, proportional to 0.8 × the sky seen through the
+/// flat surface at 550 nm (n² T L_sky, averaged over 2 × 2 points per cell) + 0.2 × uniform, so it
+/// is positive wherever any wavelength sees the sky.
+#[derive(Clone, Debug)]
+struct SkyTable {
+    nu: usize,
+    nv: usize,
+    /// Density per cell (mean 1 over the square), `[u][v]`.
+    density: Vec<f32>,
+    /// Cumulative of the rows (nu + 1 values, 0 to 1).
+    marginal: Vec<f32>,
+    /// Cumulative within each row (nv + 1 values per row).
+    conditional: Vec<f32>,
+}
+
+impl SkyTable {
+    fn build(sky: &Sky, window_sin2: f32, n: f32) -> Self {
+        let (nu, nv) = (32usize, 64usize);
+        let mut w = vec![0f64; nu * nv];
+        for i in 0..nu {
+            for j in 0..nv {
+                let mut acc = 0.0;
+                for (a, b) in [(0.25f32, 0.25f32), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                    let wi = window_direction(window_sin2, (i as f32 + a) / nu as f32, (j as f32 + b) / nv as f32);
+                    let (t, out) = exit_from_below(wi, Vec3::Z, n);
+                    if let Some(o) = out {
+                        acc += (n * n * t * sky.radiance_toward(o)) as f64;
+                    }
+                }
+                w[i * nv + j] = acc;
+            }
+        }
+        let total: f64 = w.iter().sum();
+        let cells = (nu * nv) as f64;
+        let density: Vec<f32> = w
+            .iter()
+            .map(|&x| (if total > 0.0 { 0.8 * x / total * cells } else { 0.8 } + 0.2) as f32)
+            .collect();
+        let mut marginal = vec![0f32; nu + 1];
+        let mut conditional = vec![0f32; nu * (nv + 1)];
+        let mut acc_rows = 0.0f64;
+        for i in 0..nu {
+            let row = &density[i * nv..(i + 1) * nv];
+            let row_sum: f64 = row.iter().map(|&d| d as f64).sum();
+            let mut acc = 0.0f64;
+            for (j, &d) in row.iter().enumerate() {
+                acc += d as f64;
+                conditional[i * (nv + 1) + j + 1] = (acc / row_sum) as f32;
+            }
+            conditional[i * (nv + 1) + nv] = 1.0;
+            acc_rows += row_sum;
+            marginal[i + 1] = (acc_rows / cells) as f32;
+        }
+        marginal[nu] = 1.0;
+        Self {
+            nu,
+            nv,
+            density,
+            marginal,
+            conditional,
+        }
+    }
+
+    /// Maps uniform `u` to a point of the square and its density there.
+    fn sample(&self, u: Vec2) -> (Vec2, f32) {
+        let pick = |cdf: &[f32], x: f32| -> (usize, f32) {
+            let k = (cdf.partition_point(|&c| c <= x).max(1) - 1).min(cdf.len() - 2);
+            let (a, b) = (cdf[k], cdf[k + 1]);
+            let f = if b > a {
+                ((x - a) / (b - a)).clamp(0.0, 1.0)
+            } else {
+                0.5
+            };
+            (k, f)
+        };
+        let (i, fu) = pick(&self.marginal, u.x);
+        let (j, fv) = pick(&self.conditional[i * (self.nv + 1)..(i + 1) * (self.nv + 1)], u.y);
+        (
+            Vec2::new((i as f32 + fu) / self.nu as f32, (j as f32 + fv) / self.nv as f32),
+            self.density[i * self.nv + j],
+        )
+    }
+}
+
+/// The upward direction of the cosine-weighted map into the window: sin²θ = u sin²θ_window, φ = 2π v.
+fn window_direction(window_sin2: f32, u: f32, v: f32) -> Vec3 {
+    let sin2 = u * window_sin2;
+    let cos = (1.0 - sin2).max(0.0).sqrt();
+    let sin = sin2.sqrt();
+    let phi = 2.0 * std::f32::consts::PI * v;
+    Vec3::new(sin * phi.cos(), sin * phi.sin(), cos)
 }
 
 /// The sun's or the sky's next-event sample at a point.
@@ -124,6 +221,9 @@ impl SunSky {
         let n_min = index
             .relative(crate::spectrum::LAMBDA_MAX)
             .min(index.relative(crate::spectrum::LAMBDA_MIN));
+        let window_sin2 = 1.0 / (n_min * n_min);
+        let sky_table =
+            (sky.preetham.is_some() && sky.radiance > 0.0).then(|| SkyTable::build(&sky, window_sin2, n550));
         Self {
             sun,
             sky,
@@ -132,7 +232,8 @@ impl SunSky {
             surface,
             time_s,
             beam_dir,
-            window_sin2: 1.0 / (n_min * n_min),
+            window_sin2,
+            sky_table,
         }
     }
 
@@ -191,25 +292,36 @@ impl SunSky {
         })
     }
 
-    /// The sky's next-event sample at `x`: a direction cosine-weighted about +z inside the widest
-    /// Snell's window, with `li` = radiance / pdf.
+    /// The sky's next-event sample at `x`: a direction inside the widest Snell's window, with `li`
+    /// = radiance / pdf. Uniform sky: cosine-weighted about +z. Preetham sky: the cosine-weighted
+    /// map warped by the sky's table (see `SkyTable`), pdf = q(u, v) cos θ_w / (π sin²θ_window).
+    /// The radiance at each wavelength is n² T L_sky along that wavelength's refracted direction
+    /// (0 outside its window).
     pub fn sky_sample(&self, x: Vec3, wl: &SampledWavelengths, u: Vec2) -> Option<SkyLightSample> {
         let depth = self.surface_z - x.z;
         if depth < 0.0 || self.sky.radiance <= 0.0 {
             return None;
         }
-        let sin2 = u.x * self.window_sin2;
-        let cos = (1.0 - sin2).max(0.0).sqrt();
-        let sin = sin2.sqrt();
-        let phi = 2.0 * std::f32::consts::PI * u.y;
-        let wi = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
+        let (uv, q) = match &self.sky_table {
+            Some(t) => t.sample(u),
+            None => (u, 1.0),
+        };
+        let wi = window_direction(self.window_sin2, uv.x, uv.y);
+        let cos = wi.z;
         if cos <= 1e-4 {
             return None;
         }
-        let pdf = cos / (std::f32::consts::PI * self.window_sin2);
+        let pdf = q * cos / (std::f32::consts::PI * self.window_sin2);
         let n = self.index.sample(wl);
-        let factor = Vec4::from_array(n.to_array().map(|n| window_radiance_factor(wi, n)));
-        let li = self.sky.spectrum.sample(wl) * self.sky.radiance * factor / pdf;
+        let factor = if self.sky.preetham.is_some() {
+            Vec4::from_array(n.to_array().map(|n| {
+                let (t, out) = exit_from_below(wi, Vec3::Z, n);
+                out.map_or(0.0, |o| n * n * t * self.sky.radiance_toward(o))
+            }))
+        } else {
+            Vec4::from_array(n.to_array().map(|n| window_radiance_factor(wi, n))) * self.sky.radiance
+        };
+        let li = self.sky.spectrum.sample(wl) * factor / pdf;
         Some(SkyLightSample {
             wi,
             dist: depth / cos,
@@ -262,11 +374,11 @@ impl SunSky {
                 weight: r / p_reflect,
             };
         }
-        let sky = self.sky.spectrum.sample(wl) * self.sky.radiance;
+        let sky = self.sky.spectrum.sample(wl);
         let mut emitted = [0f32; 4];
         for i in 0..4 {
             let Some(o) = out[i] else { continue };
-            let mut l = sky[i];
+            let mut l = sky[i] * self.sky.radiance_toward(o);
             if let Some(sun) = &self.sun
                 && o.dot(sun.to_sun) >= sun.angular_radius.cos()
             {

@@ -222,8 +222,8 @@ impl WaveField {
         let mut h = 0.0f64;
         let (mut gx, mut gy) = (0.0f64, 0.0f64);
         for c in &self.components {
-            let theta = c.k.x as f64 * p.x as f64 + c.k.y as f64 * p.y as f64 - c.omega as f64 * t as f64
-                + c.phase as f64;
+            let theta =
+                c.k.x as f64 * p.x as f64 + c.k.y as f64 * p.y as f64 - c.omega as f64 * t as f64 + c.phase as f64;
             let (s, co) = theta.sin_cos();
             h += c.amplitude as f64 * co;
             gx -= (c.k.x * c.amplitude) as f64 * s;
