@@ -1,5 +1,6 @@
-//! Cost of the per-frame sea-surface work: sampling the Phillips sea on its grid and tracing the
-//! sun's caustic field at the scene defaults (256 cells, 24 levels, 16 photons per cell).
+//! Cost of the per-frame sea-surface work: synthesising the Phillips sea (every wave up to the
+//! capillary cutoff) on its 1024² grid by FFT and tracing the sun's caustic field at the scene
+//! defaults (256 cells, 24 levels, 16 photons per cell).
 //! `cargo bench -p turbid-render --bench sun`.
 
 use std::hint::black_box;

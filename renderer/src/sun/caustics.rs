@@ -24,7 +24,12 @@
 //! query interpolation (a tent ⊛ tent of one cell half-width: σ ≈ 0.58 cell horizontally) and
 //! interpolated linearly between levels; its noise falls as 1/√(photons per cell) and faster for
 //! smooth maps (stratification). It converges to the true irradiance as the cells shrink and the
-//! photons per cell grow. Other approximations, each small in the regimes rendered: the direction
+//! photons per cell grow. The cells set the finest caustic detail kept: the sun disc blurs the
+//! caustics at depth z over ≈ z · 0.53°/n (7 mm at 1 m), so cells of at most that size keep the
+//! physical contrast (the flicker test uses 2 mm cells); coarser cells lower the contrast most
+//! near the surface. Photon noise adds variance ≈ mean²/(photons per cell · ~2) to the field, so
+//! contrast measurements should use many photons per cell or, as the flicker test does, the
+//! covariance of two independently seeded fields. Other approximations, each small in the regimes rendered: the direction
 //! of the beam is the flat-surface refraction (on a horizontal receiver Ê_h is used exactly);
 //! attenuation uses the mean level; dispersion of the beam and light refracted twice by the surface
 //! are neglected. Energy: every photon entering the water is deposited once per level, so the mean
