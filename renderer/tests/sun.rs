@@ -332,7 +332,12 @@ fn floor_contrast(water: &str, depth: f32) -> (f64, f64) {
 }
 
 /// Flicker contrast against depth (1, 2, 4, 8 m) in clear water and against turbidity at 2 m:
-/// strictly falling in both. Printed as the report's table:
+/// strictly falling in both. Why the shallow end depends on the short waves: a component of slope s
+/// and wavenumber k focuses sunlight at ≈ n/((n−1) s k), and the curvature of a k⁻⁴ sea is carried
+/// by its shortest waves. With the sea cut at the capillary–gravity transition (1.73 cm) they focus
+/// within tens of centimetres and the contrast is largest at 1 m; a sea of only the waves longer
+/// than ~15 cm (`max_wave_index = 13` on this tile) focuses near 2 m and its contrast rises from
+/// 1 m to 2 m (1.08 → 1.22 in this test) — the behaviour of the earlier, slope-selected sea. Printed as the report's table:
 /// `cargo test --release -p turbid-render --test sun flicker -- --nocapture`.
 #[test]
 fn flicker_contrast_falls_with_depth_and_with_turbidity() {
@@ -518,6 +523,13 @@ fn preetham_formulas_match_the_paper() {
     assert!((yz - 14.269_14).abs() < 2e-3, "{yz}");
     let (x, y) = preetham_zenith_chromaticity(2.0, 0.0);
     assert!((x - 0.26674).abs() < 1e-5 && (y - 0.27720).abs() < 1e-5, "{x} {y}");
+    // Without an irradiance the zenith radiance is Y_z (kcd/m²) × 1000 / 683 lm/W.
+    let absolute = Sky::preetham(2.0, Vec3::Z, None);
+    assert!(
+        (absolute.radiance - 15.500_67 * 1000.0 / 683.0).abs() < 5e-3,
+        "{}",
+        absolute.radiance
+    );
     // The circumsolar sky is brighter than the zenith, which is brighter than the antisolar sky
     // at the same zenith angle.
     let sky = Sky::preetham(3.0, Vec3::new(0.0, 0.6, 0.8), Some(100.0));
