@@ -1,5 +1,5 @@
 //! Per-call wall time, process CPU time and page faults of the benchmarked operations at
-//! 1920×1080: `cargo run --release -p turbid-enhance --example timing [FILTER]`.
+//! 1920×1080: `cargo run --release -p turbid-enhance --example timing [FILTER | =NAME]`.
 //! CPU time / threads approximates the uncontended wall time on a busy machine.
 
 use std::time::Instant;
@@ -28,7 +28,12 @@ fn usage() -> (f64, u64) {
 }
 
 fn time<T>(name: &str, filter: &str, k: usize, mut f: impl FnMut() -> T) {
-    if !name.contains(filter) {
+    // `=NAME` runs exactly NAME; otherwise every operation whose name contains FILTER.
+    let wanted = match filter.strip_prefix('=') {
+        Some(exact) => name == exact,
+        None => name.contains(filter),
+    };
+    if !wanted {
         return;
     }
     if k == 0 {
@@ -79,6 +84,11 @@ fn main() {
     time("bianco", &filter, k, || bianco(rgb, &BiancoParams::default()));
     time("grey_world", &filter, k, || {
         apply_gains(rgb, gains(grey_world_illuminant(rgb)))
+    });
+    let mut planes = img.clone();
+    time("grey_world_in_place", &filter, k, || {
+        let [r, g, b] = &mut planes;
+        turbid_enhance::white_balance::grey_world_in_place([r, g, b])
     });
     time("grey_world_estimate", &filter, k, || grey_world_illuminant(rgb));
     time("clahe_lab", &filter, k, || {

@@ -35,7 +35,7 @@
 use rayon::prelude::*;
 
 use crate::guided_filter::{FastCoefficients, guided_filter_color_with, guided_filter_gray_with};
-use crate::min_filter::min_filter_with;
+use crate::min_filter::min_filter_into;
 use crate::util::luminance;
 
 /// Which channels the prior takes its minimum over.
@@ -127,14 +127,150 @@ pub fn dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: P
 }
 
 fn scaled_dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: Prior, inv: [f32; 3]) -> Vec<f32> {
+    let mut tmp = vec![0.0f32; w * h];
+    let mut out = vec![0.0f32; w * h];
+    scaled_dark_channel_into(rgb, w, h, patch, prior, inv, &mut tmp, &mut out, |_, _| ());
+    out
+}
+
+/// The scaled dark channel into `out` with `tmp` as scratch; `post(y, row)` sees (and may
+/// change) each finished row and its results per row are returned (see
+/// [`min_filter_into`]).
+#[allow(clippy::too_many_arguments)]
+fn scaled_dark_channel_into<P, T>(
+    rgb: [&[f32]; 3],
+    w: usize,
+    h: usize,
+    patch: usize,
+    prior: Prior,
+    inv: [f32; 3],
+    tmp: &mut [f32],
+    out: &mut [f32],
+    post: P,
+) -> Vec<T>
+where
+    P: Fn(usize, &mut [f32]) -> T + Sync,
+    T: Send + Default + Clone,
+{
     let r = patch / 2;
-    min_filter_with(w, h, r, |y, row| {
+    let fill = |y: usize, row: &mut [f32]| {
         let s = y * w..(y + 1) * w;
         let (pr, pg, pb) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
-        for x in 0..w {
-            row[x] = prior_value(prior, pr[x], pg[x], pb[x], inv);
+        let row = &mut row[..w];
+        // One loop per prior and no scaling when 1/A = 1, so each loop vectorises.
+        match (prior, inv == [1.0; 3]) {
+            (Prior::Dark, true) => {
+                for x in 0..w {
+                    row[x] = pr[x].min(pg[x]).min(pb[x]);
+                }
+            }
+            (Prior::Underwater, true) => {
+                for x in 0..w {
+                    row[x] = pg[x].min(pb[x]);
+                }
+            }
+            _ => {
+                for x in 0..w {
+                    row[x] = prior_value(prior, pr[x], pg[x], pb[x], inv);
+                }
+            }
         }
-    })
+    };
+    min_filter_into(w, h, r, fill, tmp, out, post)
+}
+
+/// Width of the blocks of a row whose maxima [`veiling_light_blocks`] takes.
+pub const MAX_BLOCK: usize = 64;
+
+/// The largest non-NaN value of a slice (−∞ if none).
+#[inline]
+fn slice_max(row: &[f32]) -> f32 {
+    let mut m = [f32::NEG_INFINITY; 8];
+    let mut it = row.chunks_exact(8);
+    for c in &mut it {
+        for l in 0..8 {
+            // NaN fails the comparison, so it is never taken.
+            m[l] = if c[l] > m[l] { c[l] } else { m[l] };
+        }
+    }
+    let mut best = m
+        .iter()
+        .copied()
+        .fold(f32::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    for &v in it.remainder() {
+        if v > best {
+            best = v;
+        }
+    }
+    best
+}
+
+/// The maxima (NaN ignored, −∞ if none) of the blocks of [`MAX_BLOCK`] samples of one row,
+/// the last block shorter if the row is.
+pub fn row_block_maxima(row: &[f32]) -> Vec<f32> {
+    row.chunks(MAX_BLOCK).map(slice_max).collect()
+}
+
+/// [`row_block_maxima`] of every row of a plane `w` wide, row after row.
+pub fn block_maxima(plane: &[f32], w: usize) -> Vec<f32> {
+    plane.chunks(w.max(1)).flat_map(row_block_maxima).collect()
+}
+
+/// He et al.'s veiling light (the same rule as [`veiling_light`], exactly) for a dark channel
+/// `w` wide given with its [`block_maxima`] `bmax`.
+///
+/// If M is the `keep`-th largest block maximum, at least `keep` pixels are ≥ M (each of those
+/// blocks has its maximum), so the `keep`-th largest pixel is ≥ M and the whole top set lies
+/// among the pixels ≥ M, in blocks whose maximum is ≥ M: about `keep` blocks to scan instead of
+/// the image, and only their pixels ≥ M to rank (by value, then index, as [`veiling_light`]).
+pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f32], top: f32) -> [f32; 3] {
+    let n = dark.len();
+    if n == 0 || w == 0 {
+        return [0.0; 3];
+    }
+    let nbx = w.div_ceil(MAX_BLOCK);
+    assert!(
+        n % w == 0 && bmax.len() == n / w * nbx,
+        "block maxima of a {w}-wide plane"
+    );
+    let keep = ((n as f64 * top as f64).ceil() as usize).clamp(1, n);
+    let key = |v: f32| if v.is_nan() { f32::NEG_INFINITY } else { v };
+    let theta = if keep <= bmax.len() {
+        let mut m: Vec<f32> = bmax.iter().map(|&v| key(v)).collect();
+        *m.select_nth_unstable_by(keep - 1, |a, b| b.total_cmp(a)).1
+    } else {
+        f32::NEG_INFINITY
+    };
+    let mut cand: Vec<(f32, usize)> = Vec::new();
+    for (bi, &bm) in bmax.iter().enumerate() {
+        if !(key(bm) >= theta) {
+            continue;
+        }
+        let (y, bx) = (bi / nbx, bi % nbx);
+        let x0 = y * w + bx * MAX_BLOCK;
+        let x1 = (x0 + MAX_BLOCK).min((y + 1) * w);
+        for (i, &v) in dark[x0..x1].iter().enumerate() {
+            if v >= theta {
+                cand.push((v, x0 + i));
+            }
+        }
+    }
+    let m = keep.min(cand.len());
+    let mut best = (f32::NEG_INFINITY, usize::MAX);
+    if m > 0 {
+        let order = |a: &(f32, usize), b: &(f32, usize)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
+        if m < cand.len() {
+            cand.select_nth_unstable_by(m - 1, order);
+        }
+        for &(_, i) in &cand[..m] {
+            let v = rgb[0][i] + rgb[1][i] + rgb[2][i];
+            if v > best.0 || (v == best.0 && i < best.1) {
+                best = (v, i);
+            }
+        }
+    }
+    let i = if best.1 == usize::MAX { 0 } else { best.1 };
+    [rgb[0][i], rgb[1][i], rgb[2][i]]
 }
 
 /// Monotone map of an f32 to a u32 (the IEEE total order: negative values below positive).
@@ -267,19 +403,29 @@ pub fn dehaze(
     p: &DehazeParams,
     veiling: Option<[f32; 3]>,
 ) -> Dehazed {
-    let dark = dark_channel(rgb, w, h, p.patch, prior);
-    let a = veiling.unwrap_or_else(|| veiling_light(rgb, &dark, p.top));
+    let n = w * h;
+    // The output planes are written last; the first serves as the scratch plane of both
+    // minimum filters until then.
+    let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    let mut dark = vec![0.0f32; n];
+    let maxima = scaled_dark_channel_into(rgb, w, h, p.patch, prior, [1.0; 3], &mut out[0], &mut dark, |_, row| {
+        row_block_maxima(row)
+    });
+    let a = veiling.unwrap_or_else(|| veiling_light_blocks(rgb, &dark, w, &maxima.concat(), p.top));
     let safe = |v: f32| v.max(1e-6);
     let inv = match prior {
         Prior::Red => [1.0 / safe(1.0 - a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
         _ => [1.0 / safe(a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
     };
-    let mut raw = scaled_dark_channel(rgb, w, h, p.patch, prior, inv);
     let omega = p.omega;
-    raw.par_chunks_mut(65_536)
-        .for_each(|c| c.iter_mut().for_each(|d| *d = 1.0 - omega * *d));
+    let mut raw = vec![0.0f32; n];
+    // t̃ = 1 − ω·dark(I/A), formed as each row of the minimum comes out.
+    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, &mut out[0], &mut raw, |_, row| {
+        for d in row.iter_mut() {
+            *d = 1.0 - omega * *d;
+        }
+    });
     let t0 = p.t0;
-    let mut out = [vec![0.0f32; w * h], vec![0.0f32; w * h], vec![0.0f32; w * h]];
     let mut transmission = vec![0.0f32; w * h];
     // The recovery of one row from its refined transmission `tr` (overwritten by t clamped).
     let recover = |y: usize, tr: &mut [f32], o: [&mut [f32]; 3]| {
@@ -502,6 +648,64 @@ mod tests {
                 "n={n} top={top}"
             );
         }
+    }
+
+    /// The block-maxima form equals He et al.'s rule by sorting: random and quantised (ties)
+    /// dark channels, rows narrower and wider than a block, a real dark channel, a flat one,
+    /// NaNs, signed zeros, all NaN.
+    #[test]
+    fn veiling_light_by_blocks_is_he_et_al_rule_exactly() {
+        let mut rng = crate::synth::Rng::new(22);
+        let maxima = |d: &[f32], w: usize| block_maxima(d, w);
+        for &(w, h, top, levels) in &[
+            (1usize, 1usize, 0.001f32, 0.0f32),
+            (7, 3, 0.5, 4.0),
+            (64, 48, 0.001, 0.0),
+            (64, 48, 0.01, 50.0),
+            (33, 200, 0.001, 3.0),
+            (50, 40, 1.0, 10.0),
+            (40, 40, 0.001, 1.0),
+            (130, 40, 0.001, 2.0),
+            (200, 30, 0.05, 0.0),
+            (3, 500, 0.9, 20.0),
+        ] {
+            let n = w * h;
+            let rgb: Vec<Vec<f32>> = (0..3).map(|_| (0..n).map(|_| rng.f32()).collect()).collect();
+            let planes = [rgb[0].as_slice(), rgb[1].as_slice(), rgb[2].as_slice()];
+            let mut dark: Vec<f32> = (0..n)
+                .map(|_| {
+                    let v = rng.f32();
+                    if levels > 0.0 { (v * levels).floor() / levels } else { v }
+                })
+                .collect();
+            if n > 10 {
+                dark[3] = f32::NAN;
+                dark[n - 2] = f32::NAN;
+                dark[5] = -0.0;
+                dark[6] = 0.0;
+            }
+            assert_eq!(
+                veiling_light_blocks(planes, &dark, w, &maxima(&dark, w), top),
+                veiling_light_naive(planes, &dark, top),
+                "{w}x{h} top={top} levels={levels}"
+            );
+        }
+        let (w, h) = (96, 64);
+        let [r, g, b] = natural_texture(w, h, 0.4, 3);
+        let rgb = [r.as_slice(), g.as_slice(), b.as_slice()];
+        let dark = dark_channel(rgb, w, h, 15, Prior::Dark);
+        for top in [0.001f32, 0.01, 0.1] {
+            assert_eq!(
+                veiling_light_blocks(rgb, &dark, w, &maxima(&dark, w), top),
+                veiling_light_naive(rgb, &dark, top),
+                "texture top={top}"
+            );
+        }
+        let nan = vec![f32::NAN; w * h];
+        assert_eq!(
+            veiling_light_blocks(rgb, &nan, w, &maxima(&nan, w), 0.001),
+            veiling_light_naive(rgb, &nan, 0.001)
+        );
     }
 
     /// The fast guided filter (s = 4) against the exact one (s = 1) on the refined transmission
