@@ -23,7 +23,7 @@
 
 use rayon::prelude::*;
 
-use crate::util::fast_cbrt_nodiv;
+use crate::util::{fast_cbrt_nodiv, floor_small, round_nonneg, small_int};
 
 /// Parameters; [`ClaheParams::default`] is 8×8 tiles, clip 2.0.
 #[derive(Clone, Copy, Debug)]
@@ -189,7 +189,10 @@ pub fn clahe_u8(src: &[u8], w: usize, h: usize, p: &ClaheParams) -> Vec<u8> {
 /// CLAHE of a float plane of values in [0, 255] (OpenCV's 8-bit scale): histograms of the
 /// rounded values, LUTs in float, linear between bins. Returns values in [0, 255].
 pub fn clahe_f32(v: &[f32], w: usize, h: usize, p: &ClaheParams) -> Vec<f32> {
-    let bins: Vec<u8> = v.par_iter().map(|&x| x.clamp(0.0, 255.0).round() as u8).collect();
+    let bins: Vec<u8> = v
+        .par_iter()
+        .map(|&x| small_int(round_nonneg(x.clamp(0.0, 255.0))) as u8)
+        .collect();
     let luts = tile_luts(&bins, w, h, p);
     let mut out = vec![0.0f32; w * h];
     apply_luts(v, w, h, p, &luts, |_, _, val| val, &mut out);
@@ -267,7 +270,7 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
             let yy = fwd[1] * pr[x] + fwd[4] * pg[x] + fwd[7] * pb[x];
             // L* on OpenCV's 8-bit scale (L · 255/100).
             let v = (116.0 * lab_f(yy) - 16.0) * 2.55;
-            bc[x] = v.clamp(0.0, 255.0).round() as u8;
+            bc[x] = small_int(round_nonneg(v.clamp(0.0, 255.0))) as u8;
         }
     });
     let luts = tile_luts(&bins, w, h, p);
@@ -275,6 +278,15 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
     let (tw, th) = tile_size(w, h, p);
     let xs = axis_weights(w, tw, p.tiles_x);
     let ys = axis_weights(h, th, p.tiles_y);
+    // Runs of columns between the same two tile centres: (first, end, tile 1, tile 2).
+    let mut segs: Vec<(usize, usize, usize, usize)> = Vec::new();
+    for (x, &(t1, t2, _)) in xs.iter().enumerate() {
+        match segs.last_mut() {
+            Some(sg) if sg.2 == t1 && sg.3 == t2 => sg.1 = x + 1,
+            _ => segs.push((x, x + 1, t1, t2)),
+        }
+    }
+    let xa: Vec<f32> = xs.iter().map(|t| t.2).collect();
     let m = turbid_core::color::XYZ_TO_LINEAR_SRGB.to_cols_array();
     let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
     let [o0, o1, o2] = &mut out;
@@ -285,15 +297,19 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
         .for_each_init(
             || {
                 (
-                    vec![[0.0f32; BINS]; p.tiles_x],
-                    [vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]],
+                    // Each LUT with its last entry repeated, so bin i + 1 needs no check.
+                    vec![[0.0f32; BINS + 1]; p.tiles_x],
+                    [(); 4].map(|_| vec![0.0f32; w]),
+                    [(); 4].map(|_| vec![0.0f32; w]),
+                    vec![0u32; w],
                 )
             },
-            |(rowluts, [fx, fy, fz, lv]), (y, ((c0, c1), c2))| {
+            |(rowluts, [fx, fy, fz, lv], [ga, gb, gc, gd], ix), (y, ((c0, c1), c2))| {
                 let s = y * w..(y + 1) * w;
                 let (pr, pg, pb) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
                 let (fx, fy, fz, lv) = (&mut fx[..w], &mut fy[..w], &mut fz[..w], &mut lv[..w]);
-                // f_x, f_y, f_z and L* (8-bit scale, clamped to the LUT) of the input.
+                let ix = &mut ix[..w];
+                // f_x, f_y, f_z, L* (8-bit scale, clamped to the LUT), its bin and fraction.
                 for x in 0..w {
                     let (r, g, b) = (pr[x], pg[x], pb[x]);
                     let xx = fwd[0] * r + fwd[3] * g + fwd[6] * b;
@@ -302,7 +318,10 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
                     fx[x] = lab_f(xx * (1.0 / XN));
                     fy[x] = lab_f(yy);
                     fz[x] = lab_f(zz * (1.0 / ZN));
-                    lv[x] = ((116.0 * fy[x] - 16.0) * 2.55).clamp(0.0, 255.0);
+                    let val = ((116.0 * fy[x] - 16.0) * 2.55).clamp(0.0, 255.0);
+                    let i0 = floor_small(val).min((BINS - 2) as f32);
+                    ix[x] = small_int(i0);
+                    lv[x] = val - i0;
                 }
                 // The vertical blend is the same for the whole row: blend each tile column's
                 // two LUTs once, then each pixel blends two LUTs horizontally.
@@ -313,15 +332,32 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
                     for b in 0..BINS {
                         rl[b] = l1[b] * ya1 + l2[b] * ya;
                     }
+                    rl[BINS] = rl[BINS - 1];
                 }
-                for (v, &(tx1, tx2, xa)) in lv.iter_mut().zip(&xs) {
-                    let val = *v;
-                    let i0 = (val as usize).min(BINS - 2);
-                    let f = val - i0 as f32;
-                    let (l1, l2) = (&rowluts[tx1], &rowluts[tx2]);
-                    let a = l1[i0] + (l1[i0 + 1] - l1[i0]) * f;
-                    let b = l2[i0] + (l2[i0 + 1] - l2[i0]) * f;
-                    *v = a + (b - a) * xa;
+                // The look-ups alone (scalar), run by run of the same two tiles.
+                for &(x0, x1, t1, t2) in &segs {
+                    let (l1, l2) = (&rowluts[t1], &rowluts[t2]);
+                    let it = ix[x0..x1]
+                        .iter()
+                        .zip(&mut ga[x0..x1])
+                        .zip(&mut gb[x0..x1])
+                        .zip(&mut gc[x0..x1])
+                        .zip(&mut gd[x0..x1]);
+                    for ((((&i, a0), a1), b0), b1) in it {
+                        let i = (i & 0xff) as usize;
+                        *a0 = l1[i];
+                        *a1 = l1[i + 1];
+                        *b0 = l2[i];
+                        *b1 = l2[i + 1];
+                    }
+                }
+                // The interpolation (vectorised): linear between bins, then between tiles.
+                let (ga, gb, gc, gd, xa) = (&ga[..w], &gb[..w], &gc[..w], &gd[..w], &xa[..w]);
+                for x in 0..w {
+                    let f = lv[x];
+                    let a = ga[x] + (gb[x] - ga[x]) * f;
+                    let b = gc[x] + (gd[x] - gc[x]) * f;
+                    lv[x] = a + (b - a) * xa[x];
                 }
                 // Back to RGB with a*, b* kept: f_x and f_z move with f_y.
                 for x in 0..w {

@@ -100,6 +100,31 @@ pub fn fast_inv_cbrt(x: f32) -> f32 {
     y
 }
 
+/// ⌊v⌋ for 0 ≤ v < 2²², exactly, in float operations only (so loops over it vectorise
+/// without the saturating float-to-integer conversion): v + 2²³ − 2²³ is v rounded to the
+/// nearest integer (ties to even), one less if that is above v.
+#[inline(always)]
+pub fn floor_small(v: f32) -> f32 {
+    const BIG: f32 = 8_388_608.0;
+    let r = (v + BIG) - BIG;
+    if r > v { r - 1.0 } else { r }
+}
+
+/// round(v) (halves away from zero, as `f32::round`) for 0 ≤ v < 2²², exactly: v − ⌊v⌋ is
+/// exact in that range.
+#[inline(always)]
+pub fn round_nonneg(v: f32) -> f32 {
+    let t = floor_small(v);
+    if v - t >= 0.5 { t + 1.0 } else { t }
+}
+
+/// The integer value of an integral `f` in [0, 2²²) from the mantissa of f + 2²³ (no
+/// float-to-integer conversion).
+#[inline(always)]
+pub fn small_int(f: f32) -> u32 {
+    (f + 8_388_608.0).to_bits() & 0x007f_ffff
+}
+
 /// Cube root for x ≥ 0 by [`fast_inv_cbrt`]: x · (x^(−1/3))², division-free; 0 for x ≤ 0.
 #[inline(always)]
 pub fn fast_cbrt_nodiv(x: f32) -> f32 {
@@ -256,6 +281,26 @@ mod tests {
         }
         assert_eq!(fast_cbrt_nodiv(0.0), 0.0);
         assert!(fast_ln(0.0) < -60.0);
+        // floor_small, round_nonneg, small_int are floor, round, `as u32` on [0, 2²²): every
+        // half, its neighbours, a sweep.
+        let check = |u: f32| {
+            assert_eq!(floor_small(u), u.floor(), "floor {u}");
+            assert_eq!(round_nonneg(u), u.round(), "round {u}");
+            assert_eq!(small_int(u.floor()), u.floor() as u32, "int {u}");
+        };
+        for i in 0..600u32 {
+            let v = i as f32 * 0.5;
+            check(v);
+            check(f32::from_bits(v.to_bits() + 1));
+            if v > 0.0 {
+                check(f32::from_bits(v.to_bits() - 1));
+            }
+        }
+        let mut v = 1e-3f32;
+        while v < 4.19e6 {
+            check(v);
+            v *= 1.0013;
+        }
     }
 
     #[test]
