@@ -21,7 +21,7 @@ use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze};
 use turbid_enhance::guided_filter::{fast_guided_filter_color, guided_filter_gray};
 use turbid_enhance::min_filter::min_filter;
 use turbid_enhance::synth::{natural_texture, smooth_field};
-use turbid_enhance::white_balance::{apply_gains, gains, grey_world_illuminant, grey_world_in_place};
+use turbid_enhance::white_balance::{apply_gains, gains, grey_world_illuminant, grey_world_in_place, grey_world_u8};
 
 const W: usize = 1920;
 const H: usize = 1080;
@@ -62,6 +62,14 @@ fn benches(c: &mut Criterion) {
             let [r, gg, bb] = &mut planes;
             black_box(grey_world_in_place([r, gg, bb]))
         })
+    });
+    // The 8-bit form (u8 planes in and out), what OpenCV's uint8 figure measures.
+    let img8: Vec<Vec<u8>> = img
+        .iter()
+        .map(|p| p.iter().map(|&v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect())
+        .collect();
+    g.bench_function("grey_world_u8", |b| {
+        b.iter(|| black_box(grey_world_u8([&img8[0], &img8[1], &img8[2]])))
     });
     // The memory floor of every out-of-place per-pixel algorithm here: three f32 planes read,
     // three written (24.9 MB each way at 1920×1080).

@@ -90,6 +90,13 @@ fn main() {
         let [r, g, b] = &mut planes;
         turbid_enhance::white_balance::grey_world_in_place([r, g, b])
     });
+    let img8: Vec<Vec<u8>> = img
+        .iter()
+        .map(|p| p.iter().map(|&v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect())
+        .collect();
+    time("grey_world_u8", &filter, k, || {
+        turbid_enhance::white_balance::grey_world_u8([&img8[0], &img8[1], &img8[2]])
+    });
     time("grey_world_estimate", &filter, k, || grey_world_illuminant(rgb));
     time("clahe_lab", &filter, k, || {
         clahe_lab(rgb, W, H, &ClaheParams::default())

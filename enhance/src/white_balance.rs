@@ -68,10 +68,43 @@ pub fn white_patch_illuminant(rgb: [&[f32]; 3], percentile: f32) -> [f64; 3] {
     })
 }
 
-/// Applies gains to copies of the planes (one parallel pass over the three planes).
+/// Applies gains to copies of the planes (one parallel pass over each plane, written straight
+/// into the new planes: no zero-filled allocation first).
 pub fn apply_gains(rgb: [&[f32]; 3], g: [f32; 3]) -> [Vec<f32>; 3] {
+    let mut out: [Vec<f32>; 3] = Default::default();
+    for (c, o) in out.iter_mut().enumerate() {
+        let k = g[c];
+        rgb[c]
+            .par_iter()
+            .with_min_len(1 << 15)
+            .map(move |&v| v * k)
+            .collect_into_vec(o);
+    }
+    out
+}
+
+/// Grey-world white balance of 8-bit planes (the form OpenCV users time on `uint8` images):
+/// the illuminant e_c is the exact mean of each channel (integer sums), the gains are
+/// [`gains`]`(e)` and each output is min(round(I_c · g_c), 255), through a 256-entry table per
+/// channel. One read pass over the planes for the means, one read and one write pass for the
+/// output. Returns the balanced planes and the illuminant (mean colour, in 8-bit units).
+pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
     let n = rgb[0].len();
-    let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    assert!(rgb.iter().all(|p| p.len() == n), "planes of one size");
+    if n == 0 {
+        return (Default::default(), [0.0; 3]);
+    }
+    // Blocks of 2¹⁶ samples: each sum is below 2²⁴ · 255 < 2³².
+    let e = rgb.map(|p| {
+        let s: u64 = p
+            .par_chunks(1 << 16)
+            .map(|c| c.iter().map(|&v| v as u32).sum::<u32>() as u64)
+            .sum();
+        s as f64 / n as f64
+    });
+    let g = gains(e);
+    let luts: [[u8; 256]; 3] = g.map(|gc| std::array::from_fn(|v| (v as f32 * gc).round().min(255.0) as u8));
+    let mut out = [vec![0u8; n], vec![0u8; n], vec![0u8; n]];
     let chunk = 1 << 16;
     let [o0, o1, o2] = &mut out;
     o0.par_chunks_mut(chunk)
@@ -81,14 +114,14 @@ pub fn apply_gains(rgb: [&[f32]; 3], g: [f32; 3]) -> [Vec<f32>; 3] {
         .for_each(|(ci, ((c0, c1), c2))| {
             let base = ci * chunk;
             for (c, o) in [c0, c1, c2].into_iter().enumerate() {
-                let k = g[c];
+                let lut = &luts[c];
                 let len = o.len();
                 for (d, &v) in o.iter_mut().zip(&rgb[c][base..base + len]) {
-                    *d = v * k;
+                    *d = lut[v as usize];
                 }
             }
         });
-    out
+    (out, e)
 }
 
 /// Applies gains in place.
@@ -141,6 +174,57 @@ mod tests {
         let cs: f32 = cast.iter().sum();
         for c in 0..3 {
             assert!((ch[c] - cast[c] / cs).abs() < 0.01, "{ch:?}");
+        }
+    }
+
+    /// The 8-bit form: the illuminant is the exact mean, every output is min(round(I·g), 255)
+    /// with the returned illuminant's gains, the cast is removed (channel means equal within
+    /// the 0.5 of rounding), and it agrees with the f32 form on the same values within one
+    /// level (the f32 means carry ~1e-6 relative rounding, which can move a half).
+    #[test]
+    fn grey_world_u8_neutralises_a_cast_and_matches_its_definition() {
+        let (w, h) = (300, 201);
+        let j = natural_texture(w, h, 0.4, 2);
+        let cast = [0.35f32, 0.7, 0.9];
+        let img: Vec<Vec<u8>> = (0..3)
+            .map(|c| {
+                j[c].iter()
+                    .map(|v| (v * cast[c] * 255.0).round().min(255.0) as u8)
+                    .collect()
+            })
+            .collect();
+        let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
+        let (out, e) = grey_world_u8(rgb);
+        let n = w * h;
+        for c in 0..3 {
+            let exact = img[c].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
+            assert_eq!(e[c], exact);
+        }
+        let g = gains(e);
+        let mut clipped = 0;
+        for c in 0..3 {
+            for i in 0..n {
+                let want = (img[c][i] as f32 * g[c]).round().min(255.0) as u8;
+                assert_eq!(out[c][i], want, "channel {c} pixel {i}");
+                clipped += (want == 255) as usize;
+            }
+        }
+        assert!(clipped < n / 100, "{clipped} clipped samples");
+        let m: Vec<f64> = out
+            .iter()
+            .map(|p| p.iter().map(|&v| v as f64).sum::<f64>() / n as f64)
+            .collect();
+        let grey = (m[0] + m[1] + m[2]) / 3.0;
+        for c in 0..3 {
+            assert!((m[c] - grey).abs() < 0.6, "{m:?}");
+        }
+        let f: Vec<Vec<f32>> = img.iter().map(|p| p.iter().map(|&v| v as f32).collect()).collect();
+        let (fo, _) = grey_world([f[0].as_slice(), f[1].as_slice(), f[2].as_slice()]);
+        for c in 0..3 {
+            for i in 0..n {
+                let d = (out[c][i] as f32 - fo[c][i].round().min(255.0)).abs();
+                assert!(d <= 1.0, "channel {c} pixel {i}: {} vs {}", out[c][i], fo[c][i]);
+            }
         }
     }
 
