@@ -74,12 +74,18 @@ fn invert3(m: [[f32; 3]; 3]) -> [[f32; 3]; 3] {
     inv.map(|r| r.map(|v| (v / det) as f32))
 }
 
+/// max(a, b) as `f32::max` for a `b` that is never NaN (a NaN `a` gives `b`), in one `maxps`.
+#[inline(always)]
+fn max_nn(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
 #[inline(always)]
 fn lms(m: &[[f32; 3]; 3], r: f32, g: f32, b: f32) -> [f32; 3] {
     [
-        (m[0][0] * r + m[0][1] * g + m[0][2] * b).max(1e-6),
-        (m[1][0] * r + m[1][1] * g + m[1][2] * b).max(1e-6),
-        (m[2][0] * r + m[2][1] * g + m[2][2] * b).max(1e-6),
+        max_nn(m[0][0] * r + m[0][1] * g + m[0][2] * b, 1e-6),
+        max_nn(m[1][0] * r + m[1][1] * g + m[1][2] * b, 1e-6),
+        max_nn(m[2][0] * r + m[2][1] * g + m[2][2] * b, 1e-6),
     ]
 }
 
@@ -231,7 +237,7 @@ pub fn bianco(rgb: [&[f32]; 3], p: &BiancoParams) -> BiancoResult {
                     let (r, g, b) = (pr[i], pg[i], pb[i]);
                     let v = lms(&m, r, g, b);
                     let ry = fast_inv_cbrt(v[0] * v[1] * v[2]);
-                    let s = ((1.0 - ylo * ry) * inv_range).max(1e-4 * ry);
+                    let s = max_nn((1.0 - ylo * ry) * inv_range, 1e-4 * ry);
                     c0[i] = (t[0][0] * r + t[0][1] * g + t[0][2] * b) * s;
                     c1[i] = (t[1][0] * r + t[1][1] * g + t[1][2] * b) * s;
                     c2[i] = (t[2][0] * r + t[2][1] * g + t[2][2] * b) * s;
