@@ -230,7 +230,7 @@ pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f3
     }
     let nbx = w.div_ceil(MAX_BLOCK);
     assert!(
-        n % w == 0 && bmax.len() == n / w * nbx,
+        n.is_multiple_of(w) && bmax.len() == n / w * nbx,
         "block maxima of a {w}-wide plane"
     );
     let keep = ((n as f64 * top as f64).ceil() as usize).clamp(1, n);
