@@ -1,7 +1,18 @@
 //! Benchmarks at 1920×1080: `cargo bench -p turbid-enhance -- --warm-up-time 1 --measurement-time 3`.
 //! Targets on 2 cores: DCP + guided filter ≤ 15 ms, Bianco ≤ 5 ms, grey world ≤ 1 ms, CLAHE ≤ 10 ms.
 //! `dcp_guided_*` run the defaults (fast guided filter, s = 4); `copy_rgb_planes` is the
-//! memory floor of an out-of-place per-pixel algorithm (three planes in, three out).
+//! memory floor of an out-of-place per-pixel algorithm (three planes in, three out);
+//! `grey_world_u8` is grey world on 8-bit planes (what OpenCV's `uint8` figure measures).
+//!
+//! Last measured (2 cores, the machine loaded by other jobs, load average ≈ 5.5, so medians
+//! are about twice the idle ones; before → after the fused dark channel, block-maxima veiling
+//! light, vectorisable CLAHE rounding and unzeroed grey-world planes, both binaries in one
+//! run): dcp_guided_color 85.0 → 56.8 ms, bianco 25.1 → 22.9 ms, grey_world 13.4 → 8.2 ms,
+//! grey_world_in_place 3.2 → 2.3 ms, grey_world_u8 2.3 ms, copy_rgb_planes 3.1 → 1.9 ms,
+//! clahe_lab 71.1 → 37.9 ms. Instructions per pixel per call (`valgrind --tool=callgrind` on
+//! `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0, halved; `rep stos` memsets count a
+//! byte an instruction there): DCP 191 → 125, Bianco 73.5 → 72.2, grey world 17.1 → 8.5 (in
+//! place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would

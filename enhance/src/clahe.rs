@@ -258,7 +258,10 @@ fn lab_finv(f: f32) -> f32 {
 /// Two passes over the image: the first keeps only the 8-bit bin of each pixel's L* (for the
 /// tile histograms); the second recomputes L*, interpolates the tile LUTs and converts back,
 /// row by row, with the per-pixel colour conversions in vectorisable loops and the LUT look-ups
-/// in a loop of their own.
+/// in a loop of their own. Bins and LUT indices are taken with exact float floor/round
+/// ([`crate::util::floor_small`], [`crate::util::round_nonneg`]) rather than `f32::round`
+/// (a library call on x86-64 without SSE4.1) and saturating `as` conversions, which keep those
+/// loops from vectorising; the results are the same.
 pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<f32>; 3] {
     let n = w * h;
     let fwd = turbid_core::color::LINEAR_SRGB_TO_XYZ.to_cols_array();

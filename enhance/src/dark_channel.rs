@@ -7,7 +7,8 @@
 //! - dark channel: min over a 15×15 patch (`patch = 15`) and over R, G, B, by the O(1)
 //!   van Herk/Gil–Werman min filter ([`crate::min_filter`]);
 //! - veiling (atmospheric) light A: among the 0.1% brightest dark-channel pixels (`top = 0.001`),
-//!   the one of highest intensity R+G+B in I;
+//!   the one of highest intensity R+G+B in I (found exactly from the maxima of 64-pixel blocks,
+//!   which the dark channel's pass records as it writes each row: [`veiling_light_blocks`]);
 //! - raw transmission t̃ = 1 − ω·dark(I/A), ω = 0.95 (`omega`);
 //! - refinement: guided filter of t̃ guided by I with r = 20, ε = 10⁻³ (`gf_radius`, `gf_eps`):
 //!   the values of He, Sun, Tang, "Guided Image Filtering", ECCV 2010, Fig. 10 ("the raw
@@ -28,6 +29,12 @@
 //!
 //! The same machinery serves the underwater variants, which change only the channels of the
 //! prior: [`crate::udcp`] (G, B) and [`crate::red_channel`] (1 − R, G, B); see [`Prior`].
+//!
+//! Passes over the full-resolution image in [`dehaze`]: the dark channel (its horizontal
+//! minimum fed straight from R, G, B, its vertical pass writing the block maxima), the dark
+//! channel of I/A (forming t̃ = 1 − ω·dark as each row comes out), the subsampling, and one
+//! fused pass that upsamples ā, b̄, forms t and recovers J. The horizontal passes use the first
+//! output plane as scratch, so no full-resolution plane is allocated beyond the six returned.
 //!
 //! Works on linear RGB (where the formation model holds). The transmission returned is the
 //! refined one clamped to [0, 1]; the recovery uses max(t, t0).

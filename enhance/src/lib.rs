@@ -30,8 +30,10 @@
 //!   within 1e-5 in the interior, `cv::CLAHE` exactly;
 //! - DCP on I = J·t + A·(1 − t): A within 2%, t RMSE < 0.03, J PSNR > 25 dB, with the exact
 //!   and the fast (s = 4) guided filter; the fast refinement within 0.08 (max) and 0.003 (RMS)
-//!   of the exact one; the veiling light equal to He et al.'s rule evaluated by sorting;
-//! - grey world and Bianco neutralise a cast; Sea-thru J PSNR > 28 dB with β_D ≠ β_B;
+//!   of the exact one; the veiling light (histogram and block-maxima forms) equal to He et
+//!   al.'s rule evaluated by sorting;
+//! - grey world (f32 and 8-bit, the 8-bit form equal to its definition) and Bianco
+//!   neutralise a cast; Sea-thru J PSNR > 28 dB with β_D ≠ β_B;
 //!   flicker removal ≥ 5× lower temporal std, PSNR > 31 dB against the flicker-free frames.
 
 #![deny(missing_docs)]

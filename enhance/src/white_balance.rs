@@ -10,6 +10,9 @@
 //! Shades of grey is grey world at p = 1 and white patch at p = ∞. The correction is von Kries:
 //! J_c = I_c · ē / e_c with ē = (e_R + e_G + e_B)/3, so the mean brightness is kept. The
 //! illuminant returned by the harness is e's chromaticity (components summing to 1).
+//!
+//! [`grey_world_u8`] is grey world on 8-bit planes (the `uint8` form OpenCV users time):
+//! exact integer means, outputs min(round(I·g), 255) through a table.
 
 use rayon::prelude::*;
 
