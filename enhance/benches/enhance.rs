@@ -4,15 +4,14 @@
 //! memory floor of an out-of-place per-pixel algorithm (three planes in, three out);
 //! `grey_world_u8` is grey world on 8-bit planes (what OpenCV's `uint8` figure measures).
 //!
-//! Last measured (2 cores, the machine loaded by other jobs, load average ≈ 5.5, so medians
-//! are about twice the idle ones; before → after the fused dark channel, block-maxima veiling
-//! light, vectorisable CLAHE rounding and unzeroed grey-world planes, both binaries in one
-//! run): dcp_guided_color 85.0 → 56.8 ms, bianco 25.1 → 22.9 ms, grey_world 13.4 → 8.2 ms,
-//! grey_world_in_place 3.2 → 2.3 ms, grey_world_u8 2.3 ms, copy_rgb_planes 3.1 → 1.9 ms,
-//! clahe_lab 71.1 → 37.9 ms. Instructions per pixel per call (`valgrind --tool=callgrind` on
-//! `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0, halved; `rep stos` memsets count a
-//! byte an instruction there): DCP 191 → 125, Bianco 73.5 → 72.2, grey world 17.1 → 8.5 (in
-//! place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
+//! Last measured (2 cores shared with other jobs, load average 2–3.5, so medians are well above
+//! the idle ones and drift by tens of per cent between runs; the old and new binaries run
+//! alternately, old, new, old, new; medians in ms): dcp_guided_color 43.2, 51.0 → 32.4, 41.2;
+//! bianco 18.7, 20.7 → 16.5, 15.9; grey_world 6.0, 9.8 → 3.4, 6.3; grey_world_u8 2.7, 3.9;
+//! clahe_lab 54.5, 61.7 → 38.3, 41.0. Instructions per pixel per call (`valgrind
+//! --tool=callgrind` on `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0, halved;
+//! glibc's `rep stos` memset counts one instruction a byte there): DCP 191 → 125, Bianco
+//! 73.5 → 72.2, grey world 17.1 → 8.5 (in place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would
