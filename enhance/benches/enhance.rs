@@ -1,7 +1,17 @@
 //! Benchmarks at 1920×1080: `cargo bench -p turbid-enhance -- --warm-up-time 1 --measurement-time 3`.
 //! Targets on 2 cores: DCP + guided filter ≤ 15 ms, Bianco ≤ 5 ms, grey world ≤ 1 ms, CLAHE ≤ 10 ms.
 //! `dcp_guided_*` run the defaults (fast guided filter, s = 4); `copy_rgb_planes` is the
-//! memory floor of an out-of-place per-pixel algorithm (three planes in, three out).
+//! memory floor of an out-of-place per-pixel algorithm (three planes in, three out);
+//! `grey_world_u8` is grey world on 8-bit planes (what OpenCV's `uint8` figure measures).
+//!
+//! Last measured (2 cores shared with other jobs, load average 2–3.5, so medians are well above
+//! the idle ones and drift by tens of per cent between runs; the old and new binaries run
+//! alternately, old, new, old, new; medians in ms): dcp_guided_color 43.2, 51.0 → 32.4, 41.2;
+//! bianco 18.7, 20.7 → 16.5, 15.9; grey_world 6.0, 9.8 → 3.4, 6.3; grey_world_u8 2.7, 3.9;
+//! clahe_lab 54.5, 61.7 → 38.3, 41.0. Instructions per pixel per call (`valgrind
+//! --tool=callgrind` on `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0, halved;
+//! glibc's `rep stos` memset counts one instruction a byte there): DCP 191 → 125, Bianco
+//! 73.5 → 72.2, grey world 17.1 → 8.5 (in place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would
@@ -21,7 +31,7 @@ use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze};
 use turbid_enhance::guided_filter::{fast_guided_filter_color, guided_filter_gray};
 use turbid_enhance::min_filter::min_filter;
 use turbid_enhance::synth::{natural_texture, smooth_field};
-use turbid_enhance::white_balance::{apply_gains, gains, grey_world_illuminant, grey_world_in_place};
+use turbid_enhance::white_balance::{apply_gains, gains, grey_world_illuminant, grey_world_in_place, grey_world_u8};
 
 const W: usize = 1920;
 const H: usize = 1080;
@@ -62,6 +72,14 @@ fn benches(c: &mut Criterion) {
             let [r, gg, bb] = &mut planes;
             black_box(grey_world_in_place([r, gg, bb]))
         })
+    });
+    // The 8-bit form (u8 planes in and out), what OpenCV's uint8 figure measures.
+    let img8: Vec<Vec<u8>> = img
+        .iter()
+        .map(|p| p.iter().map(|&v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect())
+        .collect();
+    g.bench_function("grey_world_u8", |b| {
+        b.iter(|| black_box(grey_world_u8([&img8[0], &img8[1], &img8[2]])))
     });
     // The memory floor of every out-of-place per-pixel algorithm here: three f32 planes read,
     // three written (24.9 MB each way at 1920×1080).
