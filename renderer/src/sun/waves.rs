@@ -41,6 +41,7 @@
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
+use rustfft::num_complex::Complex;
 
 use crate::rng::Sampler;
 
@@ -252,35 +253,33 @@ impl WaveField {
     pub fn grid(&self, t: f32, n: usize) -> HeightGrid {
         let n = n.max(2 * self.max_index as usize + 1).max(2).next_power_of_two();
         let dk = 2.0 * std::f64::consts::PI / self.tile_m as f64;
-        let mut spec_h = vec![(0f64, 0f64); n * n];
-        let mut spec_x = vec![(0f64, 0f64); n * n];
-        let mut spec_y = vec![(0f64, 0f64); n * n];
+        let zero = Complex::new(0.0, 0.0);
+        let mut spec_h = vec![zero; n * n];
+        let mut spec_x = vec![zero; n * n];
+        let mut spec_y = vec![zero; n * n];
         for c in &self.components {
             let (mi, ni) = ((c.k.x as f64 / dk).round() as i64, (c.k.y as f64 / dk).round() as i64);
             let idx = (ni.rem_euclid(n as i64) as usize) * n + mi.rem_euclid(n as i64) as usize;
             let theta = c.phase as f64 - c.omega as f64 * t as f64;
             let a = c.amplitude as f64;
             let (s, co) = theta.sin_cos();
-            let hz = (a * co, a * s);
+            let hz = Complex::new(a * co, a * s);
             // ∂/∂x of Re(H e^{ik·x}) is Re(i k_x H e^{ik·x}).
             let (kx, ky) = (mi as f64 * dk, ni as f64 * dk);
-            let ih = (-hz.1, hz.0);
-            spec_h[idx].0 += hz.0;
-            spec_h[idx].1 += hz.1;
-            spec_x[idx].0 += kx * ih.0;
-            spec_x[idx].1 += kx * ih.1;
-            spec_y[idx].0 += ky * ih.0;
-            spec_y[idx].1 += ky * ih.1;
+            let ih = Complex::new(-hz.im, hz.re);
+            spec_h[idx] += hz;
+            spec_x[idx] += ih * kx;
+            spec_y[idx] += ih * ky;
         }
-        let fft = Fft::new(n);
+        let fft = rustfft::FftPlanner::<f64>::new().plan_fft_inverse(n);
         for s in [&mut spec_h, &mut spec_x, &mut spec_y] {
-            fft.inverse_2d(s);
+            inverse_dft_2d(fft.as_ref(), s, n);
         }
-        let height: Vec<f32> = spec_h.iter().map(|v| v.0 as f32).collect();
+        let height: Vec<f32> = spec_h.iter().map(|v| v.re as f32).collect();
         let gradient: Vec<Vec2> = spec_x
             .iter()
             .zip(&spec_y)
-            .map(|(x, y)| Vec2::new(x.0 as f32, y.0 as f32))
+            .map(|(x, y)| Vec2::new(x.re as f32, y.re as f32))
             .collect();
         let max_height = height.iter().fold(0f32, |m, h| m.max(h.abs()));
         HeightGrid {
@@ -293,69 +292,22 @@ impl WaveField {
     }
 }
 
-/// An iterative radix-2 complex FFT of a power-of-two length, f64, unnormalised inverse
-/// (x_j = Σ_k X_k e^{+2πi jk/N}).
-struct Fft {
-    n: usize,
-    twiddle: Vec<(f64, f64)>,
-}
-
-impl Fft {
-    fn new(n: usize) -> Self {
-        let twiddle = (0..n / 2)
-            .map(|k| {
-                let (s, c) = (2.0 * std::f64::consts::PI * k as f64 / n as f64).sin_cos();
-                (c, s)
-            })
-            .collect();
-        Self { n, twiddle }
-    }
-
-    fn inverse(&self, x: &mut [(f64, f64)]) {
-        let n = self.n;
-        let bits = n.trailing_zeros();
-        if bits == 0 {
-            return;
-        }
-        for i in 0..n {
-            let j = i.reverse_bits() >> (usize::BITS - bits);
-            if j > i {
-                x.swap(i, j);
-            }
-        }
-        let mut len = 2;
-        while len <= n {
-            let step = n / len;
-            for start in (0..n).step_by(len) {
-                for k in 0..len / 2 {
-                    let w = self.twiddle[k * step];
-                    let (a, b) = (x[start + k], x[start + k + len / 2]);
-                    let t = (b.0 * w.0 - b.1 * w.1, b.0 * w.1 + b.1 * w.0);
-                    x[start + k] = (a.0 + t.0, a.1 + t.1);
-                    x[start + k + len / 2] = (a.0 - t.0, a.1 - t.1);
-                }
-            }
-            len *= 2;
-        }
-    }
-
-    /// In place over an n × n row-major array: rows, then columns (each independent, so the
-    /// result is the same at any thread count).
-    fn inverse_2d(&self, x: &mut [(f64, f64)]) {
-        let n = self.n;
-        x.par_chunks_mut(n).for_each(|row| self.inverse(row));
-        let mut cols: Vec<Vec<(f64, f64)>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut c: Vec<(f64, f64)> = (0..n).map(|j| x[j * n + i]).collect();
-                self.inverse(&mut c);
-                c
-            })
-            .collect();
-        for (i, c) in cols.iter_mut().enumerate() {
-            for (j, v) in c.iter().enumerate() {
-                x[j * n + i] = *v;
-            }
+/// The inverse 2-D DFT x_{jl} = Σ_{mn} X_{mn} e^{+2πi (jm + ln)/N} (unnormalised) of an N × N
+/// row-major array in place, by rustfft's 1-D transforms over the rows, then over the columns
+/// (each line independent, so the result is the same at any thread count).
+fn inverse_dft_2d(fft: &dyn rustfft::Fft<f64>, x: &mut [Complex<f64>], n: usize) {
+    x.par_chunks_mut(n).for_each(|row| fft.process(row));
+    let cols: Vec<Vec<Complex<f64>>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let mut c: Vec<Complex<f64>> = (0..n).map(|j| x[j * n + i]).collect();
+            fft.process(&mut c);
+            c
+        })
+        .collect();
+    for (i, c) in cols.iter().enumerate() {
+        for (j, v) in c.iter().enumerate() {
+            x[j * n + i] = *v;
         }
     }
 }
