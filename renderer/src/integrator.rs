@@ -52,8 +52,8 @@ use crate::phase::{direction_around, henyey_greenstein, sample_henyey_greenstein
 use crate::rgb_spectrum::RgbBasis;
 use crate::rng::Sampler;
 use crate::sampling::{
-    Equiangular, Frame, cosine_hemisphere, free_flight_pdf, free_flight_survival, power_heuristic, sample_free_flight,
-    sample_truncated_exponential, truncated_exponential_pdf,
+    Equiangular, Frame, TruncatedExponential, cosine_hemisphere, free_flight_pdf_from_transmittance, power_heuristic,
+    sample_free_flight,
 };
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -169,6 +169,39 @@ enum Vertex {
     Surface(SurfaceHit),
     Medium { x: Vec3, dir_in: Vec3 },
     WaterSurface { x: Vec3, dir_out: Vec3 },
+}
+
+/// How the scattering distance of a medium segment was drawn, for the MIS weight of the
+/// equiangular sample against it.
+#[derive(Clone, Copy, Debug)]
+enum DistanceDensity {
+    /// The truncated exponential of the camera segment.
+    Truncated(TruncatedExponential),
+    /// Free flight (the later segments), of σ_t.
+    FreeFlight(SampledSpectrum),
+    /// No distance could be drawn (σ_t = 0 at the chosen wavelength): density 0.
+    None,
+}
+
+impl DistanceDensity {
+    /// The density of a distance whose transmittance is `tr` (e^{−σ_t t}, as the integrator has it).
+    #[inline]
+    fn pdf(&self, tr: SampledSpectrum) -> f32 {
+        match self {
+            DistanceDensity::Truncated(d) => d.pdf_from_transmittance(tr),
+            DistanceDensity::FreeFlight(sigma_t) => free_flight_pdf_from_transmittance(*sigma_t, tr),
+            DistanceDensity::None => 0.0,
+        }
+    }
+}
+
+/// A distance-sampled scattering point on a medium segment: distance, transmittance e^{−σ_t t}
+/// there, and the density it was drawn with (computed once, used by NEE and the path weight).
+#[derive(Clone, Copy, Debug)]
+struct ScatterPoint {
+    t: f32,
+    tr: SampledSpectrum,
+    pdf: f32,
 }
 
 /// The integrator over one scene.
@@ -299,22 +332,28 @@ impl<'s> Integrator<'s> {
         ctx.specular_chain = false;
 
         // Backscatter: in-scattering along [0, t_s), forced to scatter before the surface.
-        if coeffs.scatters()
-            && let Some(ds) =
-                sample_truncated_exponential(coeffs.sigma_t, t_seg, ctx.sampler.next_f32(), ctx.sampler.next_f32())
-        {
-            let pdf = |t: f32| truncated_exponential_pdf(coeffs.sigma_t, t_seg, t);
-            let mut b = self.scatter_nee(origin, dir, t_seg, &pdf, Some(ds.t), Vec4::ONE, 1, &mut ctx);
-            if self.settings.max_depth > 1 {
-                let beta = coeffs.transmittance(ds.t) * coeffs.sigma_s / ds.pdf;
-                let x = origin + ds.t * dir;
-                b += self.radiance_from(Vertex::Medium { x, dir_in: dir }, beta, 1, dir, &mut ctx);
+        if coeffs.scatters() {
+            let density = TruncatedExponential::new(coeffs.sigma_t, t_seg);
+            if let Some(t) = density.sample(ctx.sampler.next_f32(), ctx.sampler.next_f32()) {
+                let tr = coeffs.transmittance(t);
+                let sp = ScatterPoint {
+                    t,
+                    tr,
+                    pdf: density.pdf_from_transmittance(tr),
+                };
+                let density = DistanceDensity::Truncated(density);
+                let mut b = self.scatter_nee(origin, dir, t_seg, density, Some(sp), Vec4::ONE, 1, &mut ctx);
+                if self.settings.max_depth > 1 {
+                    let beta = sp.tr * coeffs.sigma_s / sp.pdf;
+                    let x = origin + t * dir;
+                    b += self.radiance_from(Vertex::Medium { x, dir_in: dir }, beta, 1, dir, &mut ctx);
+                }
+                out.backscatter = b;
+            } else {
+                // No wavelength can be sampled (σ_t = 0 at the chosen one): estimate by equiangular alone.
+                let density = DistanceDensity::None;
+                out.backscatter = self.scatter_nee(origin, dir, t_seg, density, None, Vec4::ONE, 1, &mut ctx);
             }
-            out.backscatter = b;
-        } else if coeffs.scatters() {
-            // No wavelength can be sampled (σ_t = 0 at the chosen one): estimate by equiangular alone.
-            let pdf = |_t: f32| 0.0;
-            out.backscatter = self.scatter_nee(origin, dir, t_seg, &pdf, None, Vec4::ONE, 1, &mut ctx);
         }
         out
     }
@@ -442,20 +481,29 @@ impl<'s> Integrator<'s> {
             if in_medium && ctx.coeffs.scatters() {
                 let sigma_t = ctx.coeffs.sigma_t;
                 let t = sample_free_flight(sigma_t, ctx.sampler.next_f32(), ctx.sampler.next_f32());
-                let scatter_t = (t < t_seg).then_some(t);
-                let pdf = |t: f32| free_flight_pdf(sigma_t, t);
-                l += self.scatter_nee(origin, dir, t_seg, &pdf, scatter_t, beta, depth + 1, ctx);
-                if let Some(t) = scatter_t {
-                    beta *= ctx.coeffs.transmittance(t) * ctx.coeffs.sigma_s / free_flight_pdf(sigma_t, t);
+                let scatter = (t < t_seg).then(|| {
+                    let tr = ctx.coeffs.transmittance(t);
+                    ScatterPoint {
+                        t,
+                        tr,
+                        pdf: free_flight_pdf_from_transmittance(sigma_t, tr),
+                    }
+                });
+                let density = DistanceDensity::FreeFlight(sigma_t);
+                l += self.scatter_nee(origin, dir, t_seg, density, scatter, beta, depth + 1, ctx);
+                if let Some(sp) = scatter {
+                    beta *= sp.tr * ctx.coeffs.sigma_s / sp.pdf;
                     v = Vertex::Medium {
-                        x: origin + t * dir,
+                        x: origin + sp.t * dir,
                         dir_in: dir,
                     };
                     depth += 1;
                     continue;
                 }
                 if t_seg.is_finite() {
-                    beta *= ctx.coeffs.transmittance(t_seg) / free_flight_survival(sigma_t, t_seg);
+                    // T(t_seg) / P̄(pass t_seg), with P̄ = ¼ Σᵢ e^{−σᵢ t_seg}.
+                    let tr = ctx.coeffs.transmittance(t_seg);
+                    beta *= tr / (0.25 * tr.element_sum());
                 }
             } else if in_medium {
                 beta *= ctx.coeffs.transmittance(t_seg);
@@ -502,7 +550,7 @@ impl<'s> Integrator<'s> {
 
     /// In-scattered single-scattering light along a medium segment [0, t_seg) of the ray
     /// `origin + t dir`, multiplied by `beta`: next-event estimation at the distance-sampled
-    /// point `scatter_t` (drawn with density `dist_pdf`), and, for a point or spot light, at an
+    /// point `scatter` (drawn with `density`), and, for a point or spot light, at an
     /// equiangular point; the two combined by the power heuristic. `depth` is the vertex number
     /// the scattering point would have.
     #[allow(clippy::too_many_arguments)]
@@ -511,8 +559,8 @@ impl<'s> Integrator<'s> {
         origin: Vec3,
         dir: Vec3,
         t_seg: f32,
-        dist_pdf: &dyn Fn(f32) -> f32,
-        scatter_t: Option<f32>,
+        density: DistanceDensity,
+        scatter: Option<ScatterPoint>,
         beta: SampledSpectrum,
         depth: u32,
         ctx: &mut PathContext,
@@ -532,21 +580,22 @@ impl<'s> Integrator<'s> {
         };
         let coeffs = ctx.coeffs;
         let mut l = Vec4::ZERO;
-        if let Some(t) = scatter_t {
-            let p_d = dist_pdf(t);
-            let w = equiangular.as_ref().map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(t)));
-            let x = origin + t * dir;
+        if let Some(sp) = scatter {
+            let p_d = sp.pdf;
+            let w = equiangular.as_ref().map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
+            let x = origin + sp.t * dir;
             let ld = self.light_nee_medium(pick, x, dir, last, ctx);
-            l += beta * coeffs.transmittance(t) * coeffs.sigma_s * ld * (w / p_d);
+            l += beta * sp.tr * coeffs.sigma_s * ld * (w / p_d);
         }
         if let Some(eq) = equiangular {
             let t = eq.sample(ctx.sampler.next_f32());
             if t > 0.0 && t < t_seg {
                 let p_e = eq.pdf(t);
-                let w = power_heuristic(p_e, dist_pdf(t));
+                let tr = coeffs.transmittance(t);
+                let w = power_heuristic(p_e, density.pdf(tr));
                 let x = origin + t * dir;
                 let ld = self.light_nee_medium(pick, x, dir, last, ctx);
-                l += beta * coeffs.transmittance(t) * coeffs.sigma_s * ld * (w / p_e);
+                l += beta * tr * coeffs.sigma_s * ld * (w / p_e);
             }
         }
         l

@@ -42,7 +42,7 @@ impl MediumCoefficients {
         if d.is_infinite() {
             return Vec4::select(self.sigma_t.cmpgt(Vec4::ZERO), Vec4::ZERO, Vec4::ONE);
         }
-        (-self.sigma_t * d).exp()
+        crate::spectrum::exp(-self.sigma_t * d)
     }
 
     /// Whether any wavelength scatters.

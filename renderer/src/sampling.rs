@@ -103,39 +103,76 @@ pub struct DistanceSample {
     pub pdf: f32,
 }
 
-/// Samples a distance in [0, `t_max`) of the truncated exponential of σ_t at one of the four
-/// wavelengths, chosen by `u_channel` (the one-sample MIS of Wilkie et al. 2014 / pbrt-v4 over
-/// wavelengths): pᵢ(t) = σᵢ e^{−σᵢ t} / (1 − e^{−σᵢ t_max}). The returned pdf is the mean of the
-/// four pᵢ, which makes `f(t)/pdf` unbiased at every wavelength. `None` if no wavelength can scatter.
+/// The truncated exponential of σ_t on [0, `t_max`) with spectral MIS over the path's four
+/// wavelengths (the one-sample MIS of Wilkie et al. 2014 / pbrt-v4 over wavelengths), with its
+/// per-wavelength normalisations 1 − e^{−σᵢ t_max} computed once per segment:
+/// pᵢ(t) = σᵢ e^{−σᵢ t} / (1 − e^{−σᵢ t_max}), and the density of a sample is p̄ = ¼ Σᵢ pᵢ.
+#[derive(Clone, Copy, Debug)]
+pub struct TruncatedExponential {
+    sigma_t: Vec4,
+    t_max: f32,
+    /// 1 − e^{−σᵢ t_max}.
+    norm: Vec4,
+    /// σᵢ / (1 − e^{−σᵢ t_max}), 0 where σᵢ = 0.
+    scale: Vec4,
+}
+
+impl TruncatedExponential {
+    /// The distribution of σ_t on [0, `t_max`).
+    #[inline]
+    pub fn new(sigma_t: Vec4, t_max: f32) -> Self {
+        // 1 − e^{−σ t_max}, exact for small arguments.
+        let norm = Vec4::from_array(sigma_t.to_array().map(|s| -(-s * t_max).exp_m1()));
+        let scale = Vec4::select(sigma_t.cmpgt(Vec4::ZERO), sigma_t / norm, Vec4::ZERO);
+        Self {
+            sigma_t,
+            t_max,
+            norm,
+            scale,
+        }
+    }
+
+    /// A distance drawn at the wavelength chosen by `u_channel`, by the inverse CDF
+    /// t = −ln(1 − u (1 − e^{−σ t_max})) / σ. `None` if that wavelength does not interact.
+    #[inline]
+    pub fn sample(&self, u_channel: f32, u: f32) -> Option<f32> {
+        let c = ((u_channel * 4.0) as usize).min(3);
+        let s = self.sigma_t[c];
+        if !(s > 0.0) {
+            return None;
+        }
+        let t = -(-u * self.norm[c]).ln_1p() / s;
+        Some(t.min(self.t_max * (1.0 - f32::EPSILON)))
+    }
+
+    /// The density p̄(t) given the transmittance `tr` = e^{−σ_t t} at the four wavelengths (the
+    /// integrator has it already for the same distance).
+    #[inline]
+    pub fn pdf_from_transmittance(&self, tr: Vec4) -> f32 {
+        0.25 * (self.scale * tr).element_sum()
+    }
+
+    /// The density p̄(t) at distance `t`.
+    #[inline]
+    pub fn pdf(&self, t: f32) -> f32 {
+        self.pdf_from_transmittance(crate::spectrum::exp(-self.sigma_t * t))
+    }
+}
+
+/// Samples a distance in [0, `t_max`) of [`TruncatedExponential`] (σ_t, `t_max`) at the
+/// wavelength chosen by `u_channel`; the returned pdf is the mean of the four pᵢ, which makes
+/// `f(t)/pdf` unbiased at every wavelength. `None` if that wavelength cannot scatter.
 #[inline]
 pub fn sample_truncated_exponential(sigma_t: Vec4, t_max: f32, u_channel: f32, u: f32) -> Option<DistanceSample> {
-    let c = ((u_channel * 4.0) as usize).min(3);
-    let s = sigma_t[c];
-    if !(s > 0.0) {
-        return None;
-    }
-    // Inverse CDF of the truncated exponential: t = −ln(1 − u (1 − e^{−σ t_max})) / σ.
-    let norm = -(-s * t_max).exp_m1(); // 1 − e^{−σ t_max}, exact for small arguments
-    let t = -(-u * norm).ln_1p() / s;
-    let t = t.min(t_max * (1.0 - f32::EPSILON));
-    Some(DistanceSample {
-        t,
-        pdf: truncated_exponential_pdf(sigma_t, t_max, t),
-    })
+    let d = TruncatedExponential::new(sigma_t, t_max);
+    let t = d.sample(u_channel, u)?;
+    Some(DistanceSample { t, pdf: d.pdf(t) })
 }
 
 /// The spectral-MIS pdf of [`sample_truncated_exponential`] at distance `t`.
 #[inline]
 pub fn truncated_exponential_pdf(sigma_t: Vec4, t_max: f32, t: f32) -> f32 {
-    let mut p = 0.0;
-    for i in 0..4 {
-        let s = sigma_t[i];
-        if s > 0.0 {
-            let norm = -(-s * t_max).exp_m1();
-            p += s * (-s * t).exp() / norm;
-        }
-    }
-    0.25 * p
+    TruncatedExponential::new(sigma_t, t_max).pdf(t)
 }
 
 /// Samples a free-flight distance of the (untruncated) exponential of σ_t at a wavelength chosen
@@ -151,13 +188,19 @@ pub fn sample_free_flight(sigma_t: Vec4, u_channel: f32, u: f32) -> f32 {
 /// The spectral-MIS density ¼ Σᵢ σᵢ e^{−σᵢ t} of a free-flight sample at `t`.
 #[inline]
 pub fn free_flight_pdf(sigma_t: Vec4, t: f32) -> f32 {
-    0.25 * (sigma_t * (-sigma_t * t).exp()).element_sum()
+    free_flight_pdf_from_transmittance(sigma_t, crate::spectrum::exp(-sigma_t * t))
+}
+
+/// [`free_flight_pdf`] given the transmittance `tr` = e^{−σ_t t} at the distance: ¼ Σᵢ σᵢ trᵢ.
+#[inline]
+pub fn free_flight_pdf_from_transmittance(sigma_t: Vec4, tr: Vec4) -> f32 {
+    0.25 * (sigma_t * tr).element_sum()
 }
 
 /// The spectral-MIS probability ¼ Σᵢ e^{−σᵢ d} that a free-flight sample passes `d`.
 #[inline]
 pub fn free_flight_survival(sigma_t: Vec4, d: f32) -> f32 {
-    0.25 * (-sigma_t * d).exp().element_sum()
+    0.25 * crate::spectrum::exp(-sigma_t * d).element_sum()
 }
 
 /// Equiangular sampling of a distance along a ray segment toward a point (Kulla & Fajardo 2012,

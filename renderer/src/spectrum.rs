@@ -89,6 +89,39 @@ impl SampledWavelengths {
     }
 }
 
+/// e^x at each of the four wavelengths, computed together (the transmittances and free-flight
+/// densities of every path segment are exponentials, so this is the renderer's most frequent
+/// transcendental function).
+///
+/// Method: Cephes `expf` (Moshier 1989, "Methods and Programs for Mathematical Functions"):
+/// x = n ln 2 + r with |r| ≤ ln 2 / 2 (Cody & Waite's two-part ln 2), e^r by its degree-7 minimax
+/// polynomial, and 2^n by writing the exponent bits; branch-free, so the four lanes run as SIMD.
+/// Relative error below 2⁻²² (about 2 ulp) for x in [−87.3, 88.3]; 0 below that range (where
+/// e^x is below the smallest normal float), ∞ above, NaN for NaN. e^0 = 1 exactly.
+#[inline]
+pub fn exp(x: SampledSpectrum) -> SampledSpectrum {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    const LO: f32 = -87.33;
+    const HI: f32 = 88.3;
+    let xc = x.clamp(Vec4::splat(LO), Vec4::splat(HI));
+    let n = (xc * std::f32::consts::LOG2_E).round();
+    let r = xc - n * LN2_HI - n * LN2_LO;
+    let mut p = Vec4::splat(1.987_569_2e-4);
+    p = p * r + Vec4::splat(1.398_199_9e-3);
+    p = p * r + Vec4::splat(8.333_452e-3);
+    p = p * r + Vec4::splat(4.166_579_6e-2);
+    p = p * r + Vec4::splat(1.666_666_5e-1);
+    p = p * r + Vec4::splat(5.000_000_1e-1);
+    let e_r = p * (r * r) + r + Vec4::ONE;
+    let bits: glam::IVec4 = (n.as_ivec4() + glam::IVec4::splat(127)) << 23i32;
+    let two_n = Vec4::from_array(bits.to_array().map(|b| f32::from_bits(b as u32)));
+    let y = e_r * two_n;
+    let y = Vec4::select(x.cmplt(Vec4::splat(LO)), Vec4::ZERO, y);
+    let y = Vec4::select(x.cmpgt(Vec4::splat(HI)), Vec4::INFINITY, y);
+    Vec4::select(x.is_nan_mask(), x, y)
+}
+
 /// A spectral distribution: a reflectance, a coefficient in 1/m, or a relative emission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
@@ -267,6 +300,28 @@ mod tests {
             (xyz.x / s - 1.0 / 3.0).abs() < 2e-3 && (xyz.y / s - 1.0 / 3.0).abs() < 2e-3,
             "{xyz:?}"
         );
+    }
+
+    #[test]
+    fn the_spectral_exponential_matches_double_precision() {
+        // Against f64 exp on a fine grid of the arguments transmittances use (and some positive
+        // ones): relative error below 2^-22 (about 2 ulp of f32); exact at 0; limits at the ends.
+        let mut worst = 0.0f64;
+        let mut x = -87.0f32;
+        while x < 88.0 {
+            let v = Vec4::new(x, x * 0.5, -x.abs() * 1e-3, -x.abs() * 1e-7);
+            let e = exp(v);
+            for i in 0..4 {
+                let want = (v[i] as f64).exp();
+                worst = worst.max(((e[i] as f64 - want) / want).abs());
+            }
+            x += 0.0137;
+        }
+        assert!(worst < 2.4e-7, "worst relative error {worst:e}");
+        assert_eq!(exp(Vec4::ZERO), Vec4::ONE);
+        let ends = exp(Vec4::new(-200.0, f32::NEG_INFINITY, f32::INFINITY, f32::NAN));
+        assert_eq!((ends.x, ends.y, ends.z), (0.0, 0.0, f32::INFINITY));
+        assert!(ends.w.is_nan());
     }
 
     #[test]
