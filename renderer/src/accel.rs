@@ -31,6 +31,11 @@ pub struct SurfaceHit {
     pub front_face: bool,
 }
 
+/// Up to this many triangles the scene is tested triangle by triangle without a BVH: for a
+/// handful of triangles the wide BVH's per-ray setup and node decoding cost more than the tests
+/// it saves (the benchmark scene's plane is two triangles).
+const BRUTE_FORCE_TRIANGLES: usize = 8;
+
 /// The scene's triangles and their BVH.
 pub struct Geometry {
     /// The meshes, as given.
@@ -44,6 +49,11 @@ pub struct Geometry {
 impl Geometry {
     /// Builds the BVH over every triangle of `meshes`.
     pub fn new(meshes: Vec<TriangleMesh>) -> Self {
+        Self::build(meshes, BRUTE_FORCE_TRIANGLES)
+    }
+
+    /// Builds a BVH if there are more than `brute_force` triangles.
+    fn build(meshes: Vec<TriangleMesh>, brute_force: usize) -> Self {
         let mut tris = Vec::new();
         let mut owners = Vec::new();
         for (mi, m) in meshes.iter().enumerate() {
@@ -57,7 +67,7 @@ impl Geometry {
                 owners.push((mi as u32, ti as u32));
             }
         }
-        let bvh = (!tris.is_empty()).then(|| {
+        let bvh = (tris.len() > brute_force).then(|| {
             build_cwbvh_from_tris(
                 &tris,
                 BvhBuildParams::medium_build(),
@@ -87,12 +97,33 @@ impl Geometry {
 
     /// The closest surface along `origin + t dir`, t in (t_min, t_max).
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
-        let bvh = self.bvh.as_ref()?;
-        let ray = Ray::new(origin.into(), dir.into(), t_min, t_max);
+        if self.triangles.is_empty() {
+            return None;
+        }
         let wt = WatertightRay::new(origin, dir);
         let mut hit = RayHit::none();
-        if !bvh.ray_traverse(ray, &mut hit, |r, id| wt.intersect(&self.triangles[id], r.tmin, r.tmax)) {
-            return None;
+        match &self.bvh {
+            Some(bvh) => {
+                let ray = Ray::new(origin.into(), dir.into(), t_min, t_max);
+                if !bvh.ray_traverse(ray, &mut hit, |r, id| wt.intersect(&self.triangles[id], r.tmin, r.tmax)) {
+                    return None;
+                }
+            }
+            None => {
+                // The closest of a few triangles, each tested against the shrinking interval.
+                let mut t_best = t_max;
+                for (i, tri) in self.triangles.iter().enumerate() {
+                    let t = wt.intersect(tri, t_min, t_best);
+                    if t < t_best {
+                        t_best = t;
+                        hit.t = t;
+                        hit.primitive_id = i as u32;
+                    }
+                }
+                if !(t_best < t_max) {
+                    return None;
+                }
+            }
         }
         let prim = hit.primitive_id as usize;
         let tri = &self.triangles[prim];
@@ -131,11 +162,14 @@ impl Geometry {
 
     /// Whether anything blocks `origin + t dir` for t in (t_min, t_max).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> bool {
+        if self.triangles.is_empty() {
+            return false;
+        }
+        let wt = WatertightRay::new(origin, dir);
         match &self.bvh {
-            None => false,
+            None => self.triangles.iter().any(|tri| wt.intersect(tri, t_min, t_max) < t_max),
             Some(bvh) => {
                 let ray = Ray::new(origin.into(), dir.into(), t_min, t_max);
-                let wt = WatertightRay::new(origin, dir);
                 !bvh.ray_traverse_miss(ray, |r, id| wt.intersect(&self.triangles[id], r.tmin, r.tmax))
             }
         }
@@ -166,11 +200,12 @@ fn barycentric(p: Vec3, tri: &Triangle) -> (f32, f32) {
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     origin: Vec3A,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
+    /// The shear as three rows: e_kx − s_x e_kz, e_ky − s_y e_kz and e_kz, so that a vertex
+    /// relative to the origin maps to (x′, y′, z) by three dot products (the same numbers as
+    /// Woop et al.'s permute-then-shear: the extra terms are exact products by 0 and 1).
+    row_x: Vec3A,
+    row_y: Vec3A,
+    row_z: Vec3A,
     sz: f32,
 }
 
@@ -191,25 +226,24 @@ impl WatertightRay {
         if dir[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        let axis = |k: usize| Vec3A::AXES[k];
+        let (sx, sy, sz) = (dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]);
         Self {
             origin: origin.into(),
-            kx,
-            ky,
-            kz,
-            sx: dir[kx] / dir[kz],
-            sy: dir[ky] / dir[kz],
-            sz: 1.0 / dir[kz],
+            row_x: axis(kx) - sx * axis(kz),
+            row_y: axis(ky) - sy * axis(kz),
+            row_z: axis(kz),
+            sz,
         }
     }
 
     /// Distance to the triangle along the ray if it lies in (t_min, t_max), else ∞.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, tri: &Triangle, t_min: f32, t_max: f32) -> f32 {
         let (a, b, c) = (tri.v0 - self.origin, tri.v1 - self.origin, tri.v2 - self.origin);
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
-        let (ax, ay) = (a[kx] - self.sx * a[kz], a[ky] - self.sy * a[kz]);
-        let (bx, by) = (b[kx] - self.sx * b[kz], b[ky] - self.sy * b[kz]);
-        let (cx, cy) = (c[kx] - self.sx * c[kz], c[ky] - self.sy * c[kz]);
+        let (ax, ay) = (self.row_x.dot(a), self.row_y.dot(a));
+        let (bx, by) = (self.row_x.dot(b), self.row_y.dot(b));
+        let (cx, cy) = (self.row_x.dot(c), self.row_y.dot(c));
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
@@ -226,7 +260,8 @@ impl WatertightRay {
         if det == 0.0 {
             return f32::INFINITY;
         }
-        let t_scaled = self.sz * (u * a[kz] + v * b[kz] + w * c[kz]);
+        let (az, bz, cz) = (self.row_z.dot(a), self.row_z.dot(b), self.row_z.dot(c));
+        let t_scaled = self.sz * (u * az + v * bz + w * cz);
         let t = t_scaled / det;
         if t > t_min && t < t_max { t } else { f32::INFINITY }
     }
@@ -260,5 +295,35 @@ mod tests {
             g.intersect(Vec3::new(5.0, 0.0, 0.0), Vec3::Z, 0.0, f32::INFINITY)
                 .is_none()
         );
+    }
+
+    #[test]
+    fn the_bvh_and_the_triangle_loop_find_the_same_hits() {
+        // Five rectangles (10 triangles) at different heights and tilts: closest hits and shadow
+        // rays from random origins and directions agree between the BVH and the brute-force loop.
+        let meshes = || {
+            (0..5)
+                .map(|k| {
+                    let mut m = TriangleMesh::rectangle(0.3 * k as f32, -0.2 * k as f32, 0.5 * k as f32, 1.5, 1.0, 0);
+                    for p in &mut m.positions {
+                        p.z += 0.2 * p.x;
+                    }
+                    m
+                })
+                .collect::<Vec<_>>()
+        };
+        let (bvh, brute) = (Geometry::build(meshes(), 0), Geometry::build(meshes(), usize::MAX));
+        assert!(bvh.bvh.is_some() && brute.bvh.is_none());
+        let mut s = crate::rng::Sampler::new(5, 0, 0);
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let o = Vec3::new(s.next_f32() * 3.0 - 1.0, s.next_f32() * 3.0 - 1.5, s.next_f32() * 4.0 - 1.5);
+            let d = crate::sampling::uniform_sphere(s.next_2d());
+            let (a, b) = (bvh.intersect(o, d, 0.0, 10.0), brute.intersect(o, d, 0.0, 10.0));
+            assert_eq!(a.map(|h| (h.t, h.mesh)), b.map(|h| (h.t, h.mesh)), "{o} {d}");
+            hits += usize::from(a.is_some());
+            assert_eq!(bvh.occluded(o, d, 0.0, 2.0), brute.occluded(o, d, 0.0, 2.0));
+        }
+        assert!(hits > 500, "{hits}");
     }
 }

@@ -9,7 +9,7 @@
 //! `Z` = range along the camera ray to the first surface (∞ where none). Albedo, normal and
 //! range are those of the ray through the pixel centre, so they are exact, not blended.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use turbid_core::Image;
 use turbid_core::color::xyz_to_linear_srgb;
 
@@ -67,6 +67,41 @@ impl SpectralResponse {
         }
     }
 
+    /// The weights of the three-channel estimate at `wl`: `estimate(wl, L)` = (wₓ·L, w_y·L, w_z·L)
+    /// with wᶜᵢ = w_c(λᵢ) / (4 pᵢ) (0 for a terminated wavelength). Looked up once per camera
+    /// sample and applied to all its layers.
+    #[inline]
+    pub fn weights(&self, wl: &SampledWavelengths) -> [Vec4; 3] {
+        let mut w = [Vec3::ZERO; 4];
+        match self {
+            SpectralResponse::Cie1931 => {
+                let norm = 1.0 / (4.0 * crate::cie::y_integral());
+                for (i, wi) in w.iter_mut().enumerate() {
+                    let p = wl.pdf[i];
+                    if p > 0.0 {
+                        *wi = crate::cie::xyz_bar(wl.lambda[i]) * (norm / p);
+                    }
+                }
+            }
+            SpectralResponse::Camera(table) => {
+                for (i, wi) in w.iter_mut().enumerate() {
+                    let p = wl.pdf[i];
+                    if p > 0.0 {
+                        let x = (wl.lambda[i] - LAMBDA_MIN).clamp(0.0, (table.len() - 1) as f32);
+                        let k = (x as usize).min(table.len() - 2);
+                        let f = x - k as f32;
+                        *wi = table[k].lerp(table[k + 1], f) * (0.25 / p);
+                    }
+                }
+            }
+        }
+        [
+            Vec4::new(w[0].x, w[1].x, w[2].x, w[3].x),
+            Vec4::new(w[0].y, w[1].y, w[2].y, w[3].y),
+            Vec4::new(w[0].z, w[1].z, w[2].z, w[3].z),
+        ]
+    }
+
     /// The accumulated estimate → the image's channels.
     #[inline]
     pub fn to_rgb(&self, v: Vec3) -> Vec3 {
@@ -111,12 +146,15 @@ pub struct PixelValue {
 
 impl PixelAccumulator {
     /// Adds one camera sample.
+    #[inline]
     pub fn add(&mut self, response: &SpectralResponse, wl: &SampledWavelengths, s: &CameraSample) {
-        self.direct += response.estimate(wl, s.direct);
-        self.backscatter += response.estimate(wl, s.backscatter);
-        self.clean += response.estimate(wl, s.clean);
-        self.transmittance += response.estimate(wl, s.transmittance);
-        self.white += response.estimate(wl, glam::Vec4::ONE);
+        let [wx, wy, wz] = response.weights(wl);
+        let est = |l: SampledSpectrum| Vec3::new(wx.dot(l), wy.dot(l), wz.dot(l));
+        self.direct += est(s.direct);
+        self.backscatter += est(s.backscatter);
+        self.clean += est(s.clean);
+        self.transmittance += est(s.transmittance);
+        self.white += Vec3::new(wx.element_sum(), wy.element_sum(), wz.element_sum());
         self.samples += 1;
     }
 
@@ -219,4 +257,33 @@ pub fn frame_image(width: usize, height: usize, pixels: &[PixelValue]) -> Image 
         }
     }
     img
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_sample_weights_give_the_same_estimate_as_the_response() {
+        // The film applies weights looked up once per sample; they must reproduce `estimate` (the
+        // per-wavelength sum) for the CIE observer and a measured camera, with and without
+        // terminated secondary wavelengths, to float rounding.
+        let camera = (0..341).map(|i| Vec3::new(1.0, 0.5, i as f32 / 341.0)).collect();
+        let responses = [SpectralResponse::Cie1931, SpectralResponse::Camera(camera)];
+        let l = Vec4::new(0.3, 1.7, 0.0, 2.5);
+        for r in &responses {
+            for u in [0.0f32, 0.37, 0.99] {
+                let mut wl = SampledWavelengths::sample_uniform(u);
+                for terminate in [false, true] {
+                    if terminate {
+                        wl.terminate_secondary();
+                    }
+                    let [wx, wy, wz] = r.weights(&wl);
+                    let fast = Vec3::new(wx.dot(l), wy.dot(l), wz.dot(l));
+                    let slow = r.estimate(&wl, l);
+                    assert!((fast - slow).abs().max_element() <= 1e-6 * slow.abs().max_element(), "{fast} {slow}");
+                }
+            }
+        }
+    }
 }
