@@ -56,7 +56,7 @@ use crate::sampling::{
     sample_free_flight,
 };
 use crate::scene::Scene;
-use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths, SpectrumLookup};
 
 /// Mean cosine of the lobe that samples a delta light's forward glow from diffuse surfaces.
 pub const GLOW_LOBE_G: f32 = 0.85;
@@ -213,6 +213,11 @@ pub struct Integrator<'s> {
     glow_lights: Vec<usize>,
     /// Whether the sun's refracted beam is sampled too.
     glow_sun: bool,
+    /// The medium's σ_a and σ_s, prepared for the per-path lookups.
+    sigma_a: SpectrumLookup,
+    sigma_s: SpectrumLookup,
+    /// The spectra of the first [`CACHED_LIGHTS`] lights, prepared likewise.
+    light_lookups: Vec<SpectrumLookup>,
 }
 
 /// A sampled light connection: the radiance (or intensity / r²) arriving at the shading point,
@@ -234,6 +239,14 @@ impl<'s> Integrator<'s> {
             light_select_pdf: if n > 0 { 1.0 / n as f32 } else { 0.0 },
             glow_lights: (0..scene.lights.len()).collect(),
             glow_sun: scene.sun_sky.as_ref().is_some_and(|ss| ss.sun.is_some()),
+            sigma_a: SpectrumLookup::new(&scene.medium.sigma_a),
+            sigma_s: SpectrumLookup::new(&scene.medium.sigma_s),
+            light_lookups: scene
+                .lights
+                .iter()
+                .take(CACHED_LIGHTS)
+                .map(|l| SpectrumLookup::new(l.spectrum()))
+                .collect(),
         }
     }
 
@@ -281,9 +294,14 @@ impl<'s> Integrator<'s> {
         rays: &Cell<u64>,
     ) -> CameraSample {
         let scene = self.scene;
-        let coeffs = scene.medium.coefficients(&wl);
-        let light_spectra =
-            std::array::from_fn(|i| scene.lights.get(i).map_or(Vec4::ZERO, |l| l.spectrum().sample(&wl)));
+        // As `scene.medium.coefficients(&wl)`, by the prepared lookups.
+        let (sigma_a, sigma_s) = (self.sigma_a.sample(&wl), self.sigma_s.sample(&wl));
+        let coeffs = MediumCoefficients {
+            sigma_a,
+            sigma_s,
+            sigma_t: sigma_a + sigma_s,
+        };
+        let light_spectra = std::array::from_fn(|i| self.light_lookups.get(i).map_or(Vec4::ZERO, |l| l.sample(&wl)));
         let mut ctx = PathContext {
             wl,
             coeffs,

@@ -104,8 +104,11 @@ pub fn exp(x: SampledSpectrum) -> SampledSpectrum {
     const LN2_LO: f32 = -2.121_944_4e-4;
     const LO: f32 = -87.33;
     const HI: f32 = 88.3;
+    // 1.5·2²³: adding it rounds x log₂e to an integer n held in the low mantissa bits.
+    const ROUND: f32 = 12_582_912.0;
     let xc = x.clamp(Vec4::splat(LO), Vec4::splat(HI));
-    let n = (xc * std::f32::consts::LOG2_E).round();
+    let n_biased = xc * std::f32::consts::LOG2_E + Vec4::splat(ROUND);
+    let n = n_biased - Vec4::splat(ROUND);
     let r = xc - n * LN2_HI - n * LN2_LO;
     let mut p = Vec4::splat(1.987_569_2e-4);
     p = p * r + Vec4::splat(1.398_199_9e-3);
@@ -114,8 +117,12 @@ pub fn exp(x: SampledSpectrum) -> SampledSpectrum {
     p = p * r + Vec4::splat(1.666_666_5e-1);
     p = p * r + Vec4::splat(5.000_000_1e-1);
     let e_r = p * (r * r) + r + Vec4::ONE;
-    let bits: glam::IVec4 = (n.as_ivec4() + glam::IVec4::splat(127)) << 23i32;
-    let two_n = Vec4::from_array(bits.to_array().map(|b| f32::from_bits(b as u32)));
+    // 2ⁿ: the bits of n_biased are those of ROUND plus n; move n + 127 into the exponent field.
+    let two_n = Vec4::from_array(
+        n_biased
+            .to_array()
+            .map(|b| f32::from_bits(b.to_bits().wrapping_sub(ROUND.to_bits() - 127) << 23)),
+    );
     let y = e_r * two_n;
     let y = Vec4::select(x.cmplt(Vec4::splat(LO)), Vec4::ZERO, y);
     let y = Vec4::select(x.cmpgt(Vec4::splat(HI)), Vec4::INFINITY, y);
@@ -252,6 +259,78 @@ impl PiecewiseLinear {
     }
 }
 
+/// A spectrum prepared for evaluation at many wavelengths (the medium's coefficients and the
+/// lights, sampled once per path): a tabulated spectrum keeps, for each 1 nm bin of the rendered
+/// range, the last table point at or below the bin's start, so that finding the interval of λ is
+/// a step or two forward instead of a binary search. Values are bit-identical to
+/// [`Spectrum::eval`] (the same interval, the same formula).
+#[derive(Clone, Debug)]
+pub struct SpectrumLookup {
+    spectrum: Spectrum,
+    /// For a tabulated spectrum: the table index to start from, per 1 nm bin from [`LAMBDA_MIN`].
+    start: Vec<u32>,
+}
+
+impl SpectrumLookup {
+    /// The lookup of `spectrum`.
+    pub fn new(spectrum: &Spectrum) -> Self {
+        let start = match spectrum {
+            Spectrum::Tabulated(t) => (0..=(LAMBDA_MAX - LAMBDA_MIN) as usize)
+                .map(|k| {
+                    let l = LAMBDA_MIN + k as f32;
+                    t.wavelengths.partition_point(|&x| x <= l).saturating_sub(1) as u32
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        Self {
+            spectrum: spectrum.clone(),
+            start,
+        }
+    }
+
+    /// The value at `lambda` nm, as [`Spectrum::eval`].
+    #[inline]
+    pub fn eval(&self, lambda: f32) -> f32 {
+        let Spectrum::Tabulated(t) = &self.spectrum else {
+            return self.spectrum.eval(lambda);
+        };
+        let (w, v) = (&t.wavelengths, &t.values);
+        let n = w.len();
+        if lambda <= w[0] {
+            return v[0];
+        }
+        if lambda >= w[n - 1] {
+            return v[n - 1];
+        }
+        let x = lambda - LAMBDA_MIN;
+        if !(x >= 0.0) {
+            return t.eval(lambda);
+        }
+        let mut i = self.start.get(x as usize).map_or(0, |&i| i as usize);
+        // w[0] < λ < w[n − 1] here, so the interval [w[i], w[i + 1]) holding λ exists.
+        while i + 2 < n && w[i + 1] <= lambda {
+            i += 1;
+        }
+        let f = (lambda - w[i]) / (w[i + 1] - w[i]);
+        v[i] * (1.0 - f) + v[i + 1] * f
+    }
+
+    /// Values at the four wavelengths of a path, as [`Spectrum::sample`].
+    #[inline]
+    pub fn sample(&self, wl: &SampledWavelengths) -> SampledSpectrum {
+        match &self.spectrum {
+            Spectrum::Constant { value } => Vec4::splat(*value),
+            _ => Vec4::new(
+                self.eval(wl.lambda.x),
+                self.eval(wl.lambda.y),
+                self.eval(wl.lambda.z),
+                self.eval(wl.lambda.w),
+            ),
+        }
+    }
+}
+
 /// Planck's law B(λ, T) (W sr⁻¹ m⁻³), for λ in nm.
 pub fn planck(lambda_nm: f32, kelvin: f32) -> f64 {
     const H: f64 = 6.626_070_15e-34;
@@ -322,6 +401,38 @@ mod tests {
         let ends = exp(Vec4::new(-200.0, f32::NEG_INFINITY, f32::INFINITY, f32::NAN));
         assert_eq!((ends.x, ends.y, ends.z), (0.0, 0.0, f32::INFINITY));
         assert!(ends.w.is_nan());
+    }
+
+    #[test]
+    fn lookups_give_the_same_values_as_the_spectra() {
+        // Uneven tables (knots off the 1 nm grid, several per bin, ends inside and outside the
+        // range), an LED, and non-tabulated spectra: bit-identical at 0.01 nm steps and beyond.
+        let spectra = [
+            Spectrum::Tabulated(
+                PiecewiseLinear::new(
+                    vec![390.25, 390.5, 390.75, 451.3, 600.0, 600.01, 700.9],
+                    vec![1.0, 2.0, 0.5, 3.0, 0.1, 4.0, 2.0],
+                )
+                .unwrap(),
+            ),
+            Spectrum::Tabulated(PiecewiseLinear::new(vec![300.0, 900.0], vec![0.0, 1.0]).unwrap()),
+            Spectrum::Tabulated(PiecewiseLinear::new(vec![550.0], vec![0.7]).unwrap()),
+            crate::illuminant::by_name("led-b3").unwrap(),
+            Spectrum::Blackbody { kelvin: 3200.0 },
+            Spectrum::Rgb { rgb: [0.2, 0.5, 0.9] },
+            Spectrum::constant(0.3),
+        ];
+        for s in &spectra {
+            let lut = SpectrumLookup::new(s);
+            let mut l = LAMBDA_MIN - 5.0;
+            while l <= LAMBDA_MAX + 5.0 {
+                assert_eq!(lut.eval(l).to_bits(), s.eval(l).to_bits(), "{s:?} at {l}");
+                l += 0.01;
+            }
+            for l in [LAMBDA_MIN, LAMBDA_MAX, 390.25, 390.5, 600.0, 600.01] {
+                assert_eq!(lut.eval(l).to_bits(), s.eval(l).to_bits(), "{s:?} at {l}");
+            }
+        }
     }
 
     #[test]

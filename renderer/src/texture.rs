@@ -55,17 +55,22 @@ pub struct ImageTexture {
 impl ImageTexture {
     /// Bilinear lookup with repeat wrapping; uv (0, 0) is the image's bottom-left (OBJ/glTF flip v as needed).
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
-        let x = uv.x.rem_euclid(1.0) * self.width as f32 - 0.5;
-        let y = (1.0 - uv.y.rem_euclid(1.0)) * self.height as f32 - 0.5;
+        let (w, h) = (self.width, self.height);
+        // Texel-centre coordinates: x in [−0.5, w − 0.5], so the left texel is in [−1, w − 1].
+        let x = uv.x.rem_euclid(1.0) * w as f32 - 0.5;
+        let y = (1.0 - uv.y.rem_euclid(1.0)) * h as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
-        let at = |xi: f32, yi: f32| {
-            let xi = (xi as i64).rem_euclid(self.width as i64) as usize;
-            let yi = (yi as i64).rem_euclid(self.height as i64) as usize;
-            self.texels[yi * self.width + xi]
+        // Repeat wrapping of the two columns and rows (also safe for non-finite uv).
+        let wrap = |i: f32, n: usize| -> (usize, usize) {
+            let i = if i >= 0.0 { (i as usize).min(n - 1) } else { n - 1 };
+            (i, if i + 1 == n { 0 } else { i + 1 })
         };
-        let top = at(x0, y0).lerp(at(x0 + 1.0, y0), fx);
-        let bottom = at(x0, y0 + 1.0).lerp(at(x0 + 1.0, y0 + 1.0), fx);
+        let ((xa, xb), (ya, yb)) = (wrap(x0, w), wrap(y0, h));
+        let (row_a, row_b) = (ya * w, yb * w);
+        let t = &self.texels;
+        let top = t[row_a + xa].lerp(t[row_a + xb], fx);
+        let bottom = t[row_b + xa].lerp(t[row_b + xb], fx);
         top.lerp(bottom, fy)
     }
 }
@@ -104,5 +109,44 @@ impl Texture {
             Texture::ColorChecker => ColorChecker::get().sample(uv, wl),
             _ => basis.reflectance(self.eval(uv, p)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bilinear repeat lookup written out texel by texel with Euclidean remainders.
+    fn reference_lookup(img: &ImageTexture, uv: Vec2) -> Vec3 {
+        let x = uv.x.rem_euclid(1.0) * img.width as f32 - 0.5;
+        let y = (1.0 - uv.y.rem_euclid(1.0)) * img.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let at = |xi: f32, yi: f32| {
+            let xi = (xi as i64).rem_euclid(img.width as i64) as usize;
+            let yi = (yi as i64).rem_euclid(img.height as i64) as usize;
+            img.texels[yi * img.width + xi]
+        };
+        let top = at(x0, y0).lerp(at(x0 + 1.0, y0), fx);
+        let bottom = at(x0, y0 + 1.0).lerp(at(x0 + 1.0, y0 + 1.0), fx);
+        top.lerp(bottom, fy)
+    }
+
+    #[test]
+    fn image_lookups_filter_and_repeat() {
+        let (width, height) = (5, 3);
+        let texels = (0..width * height)
+            .map(|i| Vec3::new(i as f32, (i * i % 7) as f32, 1.0 / (1 + i) as f32))
+            .collect();
+        let img = ImageTexture { width, height, texels };
+        let mut s = crate::rng::Sampler::new(9, 0, 0);
+        for _ in 0..20_000 {
+            let uv = Vec2::new(s.next_f32() * 6.0 - 3.0, s.next_f32() * 6.0 - 3.0);
+            assert_eq!(img.lookup(uv), reference_lookup(&img, uv), "{uv}");
+        }
+        // Texel centres return the texel; edges blend with the wrapped neighbour.
+        let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-5;
+        assert!(close(img.lookup(Vec2::new(0.5 / 5.0, 1.0 - 0.5 / 3.0)), Vec3::new(0.0, 0.0, 1.0)));
+        assert!(close(img.lookup(Vec2::new(0.0, 1.0 - 0.5 / 3.0)), 0.5 * (img.texels[0] + img.texels[4])));
     }
 }

@@ -323,10 +323,21 @@ impl PhaseFunction {
             PhaseFunction::WaterMixture(m) => m.sample_polar(wl.lambda.x, u.x),
         };
         let dir_out = direction_around_polar(dir_in, polar, u.y);
-        PhaseSample {
-            dir_out,
-            value: self.eval(wl, dir_in, dir_out),
-            pdf: self.pdf(wl, dir_in, dir_out),
+        let (value, pdf) = self.eval_and_pdf(wl, dir_in, dir_out);
+        PhaseSample { dir_out, value, pdf }
+    }
+
+    /// [`PhaseFunction::eval`] and [`PhaseFunction::pdf`] together, the angle and (for a
+    /// wavelength-independent function) the value computed once.
+    #[inline]
+    pub fn eval_and_pdf(&self, wl: &SampledWavelengths, dir_in: Vec3, dir_out: Vec3) -> (SampledSpectrum, f32) {
+        let a = ScatterAngle::between(dir_in, dir_out);
+        match self {
+            PhaseFunction::WaterMixture(m) => (m.eval(wl, a), m.eval_at(wl.lambda.x, a)),
+            _ => {
+                let p = self.eval_achromatic(a);
+                (Vec4::splat(p), p)
+            }
         }
     }
 
