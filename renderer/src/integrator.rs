@@ -621,6 +621,7 @@ impl<'s> Integrator<'s> {
 
     /// NEE from a medium point toward light entry `pick`: phase × incident light / selection pdf,
     /// MIS-weighted against phase sampling for area lights (weight 1 on the path's last vertex).
+    #[inline]
     fn light_nee_medium(
         &self,
         pick: usize,

@@ -182,7 +182,8 @@ pub fn truncated_exponential_pdf(sigma_t: Vec4, t_max: f32, t: f32) -> f32 {
 pub fn sample_free_flight(sigma_t: Vec4, u_channel: f32, u: f32) -> f32 {
     let c = ((u_channel * 4.0) as usize).min(3);
     let s = sigma_t[c];
-    if s > 0.0 { -(-u).ln_1p() / s } else { f32::INFINITY }
+    // 1 − u is exact for the sampler's u (multiples of 2⁻²⁴), so ln(1 − u) is as accurate as ln_1p(−u).
+    if s > 0.0 { -(1.0 - u).ln() / s } else { f32::INFINITY }
 }
 
 /// The spectral-MIS density ¼ Σᵢ σᵢ e^{−σᵢ t} of a free-flight sample at `t`.
