@@ -317,7 +317,11 @@ mod tests {
         let mut s = crate::rng::Sampler::new(5, 0, 0);
         let mut hits = 0;
         for _ in 0..4000 {
-            let o = Vec3::new(s.next_f32() * 3.0 - 1.0, s.next_f32() * 3.0 - 1.5, s.next_f32() * 4.0 - 1.5);
+            let o = Vec3::new(
+                s.next_f32() * 3.0 - 1.0,
+                s.next_f32() * 3.0 - 1.5,
+                s.next_f32() * 4.0 - 1.5,
+            );
             let d = crate::sampling::uniform_sphere(s.next_2d());
             let (a, b) = (bvh.intersect(o, d, 0.0, 10.0), brute.intersect(o, d, 0.0, 10.0));
             assert_eq!(a.map(|h| (h.t, h.mesh)), b.map(|h| (h.t, h.mesh)), "{o} {d}");

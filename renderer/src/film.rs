@@ -281,7 +281,10 @@ mod tests {
                     let [wx, wy, wz] = r.weights(&wl);
                     let fast = Vec3::new(wx.dot(l), wy.dot(l), wz.dot(l));
                     let slow = r.estimate(&wl, l);
-                    assert!((fast - slow).abs().max_element() <= 1e-6 * slow.abs().max_element(), "{fast} {slow}");
+                    assert!(
+                        (fast - slow).abs().max_element() <= 1e-6 * slow.abs().max_element(),
+                        "{fast} {slow}"
+                    );
                 }
             }
         }

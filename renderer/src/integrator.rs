@@ -600,7 +600,9 @@ impl<'s> Integrator<'s> {
         let mut l = Vec4::ZERO;
         if let Some(sp) = scatter {
             let p_d = sp.pdf;
-            let w = equiangular.as_ref().map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
+            let w = equiangular
+                .as_ref()
+                .map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
             let x = origin + sp.t * dir;
             let ld = self.light_nee_medium(pick, x, dir, last, ctx);
             l += beta * sp.tr * coeffs.sigma_s * ld * (w / p_d);

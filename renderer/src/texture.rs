@@ -146,7 +146,13 @@ mod tests {
         }
         // Texel centres return the texel; edges blend with the wrapped neighbour.
         let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-5;
-        assert!(close(img.lookup(Vec2::new(0.5 / 5.0, 1.0 - 0.5 / 3.0)), Vec3::new(0.0, 0.0, 1.0)));
-        assert!(close(img.lookup(Vec2::new(0.0, 1.0 - 0.5 / 3.0)), 0.5 * (img.texels[0] + img.texels[4])));
+        assert!(close(
+            img.lookup(Vec2::new(0.5 / 5.0, 1.0 - 0.5 / 3.0)),
+            Vec3::new(0.0, 0.0, 1.0)
+        ));
+        assert!(close(
+            img.lookup(Vec2::new(0.0, 1.0 - 0.5 / 3.0)),
+            0.5 * (img.texels[0] + img.texels[4])
+        ));
     }
 }
