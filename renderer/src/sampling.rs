@@ -122,7 +122,7 @@ impl TruncatedExponential {
     #[inline]
     pub fn new(sigma_t: Vec4, t_max: f32) -> Self {
         // 1 − e^{−σ t_max}, exact for small arguments.
-        let norm = Vec4::from_array(sigma_t.to_array().map(|s| -(-s * t_max).exp_m1()));
+        let norm = -crate::spectrum::exp_m1(-sigma_t * t_max);
         let scale = Vec4::select(sigma_t.cmpgt(Vec4::ZERO), sigma_t / norm, Vec4::ZERO);
         Self {
             sigma_t,

@@ -129,6 +129,21 @@ pub fn exp(x: SampledSpectrum) -> SampledSpectrum {
     Vec4::select(x.is_nan_mask(), x, y)
 }
 
+/// e^x − 1 at each of the four wavelengths, accurate also where e^x is close to 1 (the
+/// normalisation 1 − e^{−σ t} of a truncated exponential on a short segment): the Taylor series to
+/// x⁸/8! for |x| < 0.25 (truncation error below 2⁻²⁶ relative), [`exp`] − 1 beyond (relative error
+/// below 2⁻²¹ there, where |e^x − 1| > 0.22).
+#[inline]
+pub fn exp_m1(x: SampledSpectrum) -> SampledSpectrum {
+    // Horner form of x (1 + x/2 (1 + x/3 (1 + ... (1 + x/8)))).
+    let mut p = Vec4::ONE + x * (1.0 / 8.0);
+    for k in [7.0f32, 6.0, 5.0, 4.0, 3.0, 2.0] {
+        p = Vec4::ONE + x * (1.0 / k) * p;
+    }
+    let series = x * p;
+    Vec4::select(x.abs().cmplt(Vec4::splat(0.25)), series, exp(x) - Vec4::ONE)
+}
+
 /// A spectral distribution: a reflectance, a coefficient in 1/m, or a relative emission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
@@ -433,6 +448,25 @@ mod tests {
                 assert_eq!(lut.eval(l).to_bits(), s.eval(l).to_bits(), "{s:?} at {l}");
             }
         }
+    }
+
+    #[test]
+    fn the_spectral_exponential_minus_one_matches_double_precision() {
+        // Relative error below 2^-21 from 1e-30 to 80 in |x|, both signs; exact at 0; −1 far below.
+        let mut worst = 0.0f64;
+        let mut m = 1e-30f32;
+        while m < 80.0 {
+            let v = Vec4::new(m, -m, 0.9 * m, -0.9 * m);
+            let e = exp_m1(v);
+            for i in 0..4 {
+                let want = (v[i] as f64).exp_m1();
+                worst = worst.max(((e[i] as f64 - want) / want).abs());
+            }
+            m *= 1.01;
+        }
+        assert!(worst < 4.8e-7, "worst relative error {worst:e}");
+        assert_eq!(exp_m1(Vec4::ZERO), Vec4::ZERO);
+        assert_eq!(exp_m1(Vec4::splat(f32::NEG_INFINITY)), Vec4::splat(-1.0));
     }
 
     #[test]
