@@ -226,9 +226,9 @@ impl Equiangular {
         if !(d > 1e-7) || !(t_max > t_min) {
             return None;
         }
-        let theta_a = ((t_min - delta) / d).atan();
+        let theta_a = atan((t_min - delta) / d);
         let theta_b = if t_max.is_finite() {
-            ((t_max - delta) / d).atan()
+            atan((t_max - delta) / d)
         } else {
             FRAC_PI_2
         };
@@ -244,7 +244,7 @@ impl Equiangular {
     #[inline]
     pub fn sample(&self, u: f32) -> f32 {
         let theta = self.theta_a + u * (self.theta_b - self.theta_a);
-        self.delta + self.d * theta.tan()
+        self.delta + self.d * tan(theta)
     }
 
     /// The pdf at distance `t` (1/m).
@@ -253,6 +253,60 @@ impl Equiangular {
         let x = t - self.delta;
         self.d / ((self.theta_b - self.theta_a) * (self.d * self.d + x * x))
     }
+}
+
+/// arctan x (Cephes `atanf`, Moshier 1989): reduction to |x| ≤ tan(π/8) by the identities at π/4
+/// and π/2, then an odd degree-9 polynomial; relative error below 2⁻²¹. Equiangular sampling's
+/// angles (libm's `atanf` is a call and several times slower).
+#[inline]
+fn atan(x: f32) -> f32 {
+    use std::f32::consts::FRAC_PI_4;
+    let a = x.abs();
+    let (base, r) = if a > 2.414_213_6 {
+        (FRAC_PI_2, -1.0 / a)
+    } else if a > 0.414_213_57 {
+        (FRAC_PI_4, (a - 1.0) / (a + 1.0))
+    } else {
+        (0.0, a)
+    };
+    let z = r * r;
+    let p = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * r + r;
+    (base + p).copysign(x)
+}
+
+/// tan x for |x| < π/2 (Cephes `tanf`, Moshier 1989): reduction by multiples of π/4 in three
+/// parts (Cody & Waite), a degree-13 odd polynomial, and −1/tan for the upper octant; relative
+/// error below 2⁻²⁰ except within 2⁻²⁰ of ±π/2.
+#[inline]
+fn tan(x: f32) -> f32 {
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_5e-4;
+    const DP3: f32 = 3.774_895e-8;
+    let a = x.abs();
+    let mut j = (a * (4.0 / PI)) as u32;
+    if j & 1 == 1 {
+        j += 1;
+    }
+    let y = j as f32;
+    let z = ((a - y * DP1) - y * DP2) - y * DP3;
+    let zz = z * z;
+    let t = if a > 1e-4 {
+        let mut p = 9.385_402e-3;
+        for c in [
+            3.119_922_3e-3,
+            2.443_013_6e-2,
+            5.341_128e-2,
+            1.333_88e-1,
+            3.333_315_7e-1,
+        ] {
+            p = p * zz + c;
+        }
+        p * zz * z + z
+    } else {
+        z
+    };
+    let t = if j & 2 == 2 { -1.0 / t } else { t };
+    t.copysign(x)
 }
 
 /// Veach's power heuristic (β = 2) weight of a sample of pdf `f` against one of pdf `g`.
@@ -339,6 +393,30 @@ mod tests {
             let integral: f32 = (0..n).map(|i| free_flight_pdf(sigma, (i as f32 + 0.5) * h) * h).sum();
             assert!((integral + free_flight_survival(sigma, d) - 1.0).abs() < 1e-4, "{d}");
         }
+    }
+
+    #[test]
+    fn the_equiangular_trigonometry_matches_double_precision() {
+        // atan over ±1e4 and tan over (−π/2, π/2) on fine grids against f64.
+        let (mut worst_atan, mut worst_tan) = (0.0f64, 0.0f64);
+        let mut x = 1e-6f32;
+        while x < 1e4 {
+            for v in [x, -x] {
+                let want = (v as f64).atan();
+                worst_atan = worst_atan.max(((atan(v) as f64 - want) / want).abs());
+            }
+            x *= 1.001;
+        }
+        let n = 200_000;
+        for i in 1..n {
+            let th = (-FRAC_PI_2 + PI * i as f32 / n as f32) * (1.0 - 1e-6);
+            let want = (th as f64).tan();
+            worst_tan = worst_tan.max(((tan(th) as f64 - want) / want).abs());
+        }
+        assert!(worst_atan < 4.8e-7, "atan: {worst_atan:e}");
+        assert!(worst_tan < 9.6e-7, "tan: {worst_tan:e}");
+        assert_eq!((atan(0.0), tan(0.0)), (0.0, 0.0));
+        assert_eq!(atan(f32::INFINITY), FRAC_PI_2);
     }
 
     #[test]
