@@ -41,6 +41,8 @@ pub struct Geometry {
     /// The meshes, as given.
     pub meshes: Vec<TriangleMesh>,
     triangles: Vec<Triangle>,
+    /// Unit geometric normal (v1 − v0) × (v2 − v0) of each triangle, in the same order.
+    normals: Vec<Vec3>,
     /// (mesh, triangle within mesh) of each triangle in BVH primitive order.
     owners: Vec<(u32, u32)>,
     bvh: Option<CwBvh>,
@@ -82,9 +84,14 @@ impl Geometry {
             ),
             None => (tris, owners),
         };
+        let normals = triangles
+            .iter()
+            .map(|t: &Triangle| (t.v1 - t.v0).cross(t.v2 - t.v0).normalize_or_zero().into())
+            .collect();
         Self {
             meshes,
             triangles,
+            normals,
             owners,
             bvh,
         }
@@ -133,7 +140,7 @@ impl Geometry {
         let p = origin + hit.t * dir;
         let (b1, b2) = barycentric(p, tri);
         let b0 = 1.0 - b1 - b2;
-        let n_geo: Vec3 = (tri.v1 - tri.v0).cross(tri.v2 - tri.v0).normalize_or_zero().into();
+        let n_geo = self.normals[prim];
         let front_face = n_geo.dot(dir) < 0.0;
         let ng = if front_face { n_geo } else { -n_geo };
         let ns = match &mesh.normals {
