@@ -103,39 +103,76 @@ pub struct DistanceSample {
     pub pdf: f32,
 }
 
-/// Samples a distance in [0, `t_max`) of the truncated exponential of σ_t at one of the four
-/// wavelengths, chosen by `u_channel` (the one-sample MIS of Wilkie et al. 2014 / pbrt-v4 over
-/// wavelengths): pᵢ(t) = σᵢ e^{−σᵢ t} / (1 − e^{−σᵢ t_max}). The returned pdf is the mean of the
-/// four pᵢ, which makes `f(t)/pdf` unbiased at every wavelength. `None` if no wavelength can scatter.
+/// The truncated exponential of σ_t on [0, `t_max`) with spectral MIS over the path's four
+/// wavelengths (the one-sample MIS of Wilkie et al. 2014 / pbrt-v4 over wavelengths), with its
+/// per-wavelength normalisations 1 − e^{−σᵢ t_max} computed once per segment:
+/// pᵢ(t) = σᵢ e^{−σᵢ t} / (1 − e^{−σᵢ t_max}), and the density of a sample is p̄ = ¼ Σᵢ pᵢ.
+#[derive(Clone, Copy, Debug)]
+pub struct TruncatedExponential {
+    sigma_t: Vec4,
+    t_max: f32,
+    /// 1 − e^{−σᵢ t_max}.
+    norm: Vec4,
+    /// σᵢ / (1 − e^{−σᵢ t_max}), 0 where σᵢ = 0.
+    scale: Vec4,
+}
+
+impl TruncatedExponential {
+    /// The distribution of σ_t on [0, `t_max`).
+    #[inline]
+    pub fn new(sigma_t: Vec4, t_max: f32) -> Self {
+        // 1 − e^{−σ t_max}, exact for small arguments.
+        let norm = -crate::spectrum::exp_m1(-sigma_t * t_max);
+        let scale = Vec4::select(sigma_t.cmpgt(Vec4::ZERO), sigma_t / norm, Vec4::ZERO);
+        Self {
+            sigma_t,
+            t_max,
+            norm,
+            scale,
+        }
+    }
+
+    /// A distance drawn at the wavelength chosen by `u_channel`, by the inverse CDF
+    /// t = −ln(1 − u (1 − e^{−σ t_max})) / σ. `None` if that wavelength does not interact.
+    #[inline]
+    pub fn sample(&self, u_channel: f32, u: f32) -> Option<f32> {
+        let c = ((u_channel * 4.0) as usize).min(3);
+        let s = self.sigma_t[c];
+        if !(s > 0.0) {
+            return None;
+        }
+        let t = -(-u * self.norm[c]).ln_1p() / s;
+        Some(t.min(self.t_max * (1.0 - f32::EPSILON)))
+    }
+
+    /// The density p̄(t) given the transmittance `tr` = e^{−σ_t t} at the four wavelengths (the
+    /// integrator has it already for the same distance).
+    #[inline]
+    pub fn pdf_from_transmittance(&self, tr: Vec4) -> f32 {
+        0.25 * (self.scale * tr).element_sum()
+    }
+
+    /// The density p̄(t) at distance `t`.
+    #[inline]
+    pub fn pdf(&self, t: f32) -> f32 {
+        self.pdf_from_transmittance(crate::spectrum::exp(-self.sigma_t * t))
+    }
+}
+
+/// Samples a distance in [0, `t_max`) of [`TruncatedExponential`] (σ_t, `t_max`) at the
+/// wavelength chosen by `u_channel`; the returned pdf is the mean of the four pᵢ, which makes
+/// `f(t)/pdf` unbiased at every wavelength. `None` if that wavelength cannot scatter.
 #[inline]
 pub fn sample_truncated_exponential(sigma_t: Vec4, t_max: f32, u_channel: f32, u: f32) -> Option<DistanceSample> {
-    let c = ((u_channel * 4.0) as usize).min(3);
-    let s = sigma_t[c];
-    if !(s > 0.0) {
-        return None;
-    }
-    // Inverse CDF of the truncated exponential: t = −ln(1 − u (1 − e^{−σ t_max})) / σ.
-    let norm = -(-s * t_max).exp_m1(); // 1 − e^{−σ t_max}, exact for small arguments
-    let t = -(-u * norm).ln_1p() / s;
-    let t = t.min(t_max * (1.0 - f32::EPSILON));
-    Some(DistanceSample {
-        t,
-        pdf: truncated_exponential_pdf(sigma_t, t_max, t),
-    })
+    let d = TruncatedExponential::new(sigma_t, t_max);
+    let t = d.sample(u_channel, u)?;
+    Some(DistanceSample { t, pdf: d.pdf(t) })
 }
 
 /// The spectral-MIS pdf of [`sample_truncated_exponential`] at distance `t`.
 #[inline]
 pub fn truncated_exponential_pdf(sigma_t: Vec4, t_max: f32, t: f32) -> f32 {
-    let mut p = 0.0;
-    for i in 0..4 {
-        let s = sigma_t[i];
-        if s > 0.0 {
-            let norm = -(-s * t_max).exp_m1();
-            p += s * (-s * t).exp() / norm;
-        }
-    }
-    0.25 * p
+    TruncatedExponential::new(sigma_t, t_max).pdf(t)
 }
 
 /// Samples a free-flight distance of the (untruncated) exponential of σ_t at a wavelength chosen
@@ -145,19 +182,26 @@ pub fn truncated_exponential_pdf(sigma_t: Vec4, t_max: f32, t: f32) -> f32 {
 pub fn sample_free_flight(sigma_t: Vec4, u_channel: f32, u: f32) -> f32 {
     let c = ((u_channel * 4.0) as usize).min(3);
     let s = sigma_t[c];
-    if s > 0.0 { -(-u).ln_1p() / s } else { f32::INFINITY }
+    // 1 − u is exact for the sampler's u (multiples of 2⁻²⁴), so ln(1 − u) is as accurate as ln_1p(−u).
+    if s > 0.0 { -(1.0 - u).ln() / s } else { f32::INFINITY }
 }
 
 /// The spectral-MIS density ¼ Σᵢ σᵢ e^{−σᵢ t} of a free-flight sample at `t`.
 #[inline]
 pub fn free_flight_pdf(sigma_t: Vec4, t: f32) -> f32 {
-    0.25 * (sigma_t * (-sigma_t * t).exp()).element_sum()
+    free_flight_pdf_from_transmittance(sigma_t, crate::spectrum::exp(-sigma_t * t))
+}
+
+/// [`free_flight_pdf`] given the transmittance `tr` = e^{−σ_t t} at the distance: ¼ Σᵢ σᵢ trᵢ.
+#[inline]
+pub fn free_flight_pdf_from_transmittance(sigma_t: Vec4, tr: Vec4) -> f32 {
+    0.25 * (sigma_t * tr).element_sum()
 }
 
 /// The spectral-MIS probability ¼ Σᵢ e^{−σᵢ d} that a free-flight sample passes `d`.
 #[inline]
 pub fn free_flight_survival(sigma_t: Vec4, d: f32) -> f32 {
-    0.25 * (-sigma_t * d).exp().element_sum()
+    0.25 * crate::spectrum::exp(-sigma_t * d).element_sum()
 }
 
 /// Equiangular sampling of a distance along a ray segment toward a point (Kulla & Fajardo 2012,
@@ -182,9 +226,9 @@ impl Equiangular {
         if !(d > 1e-7) || !(t_max > t_min) {
             return None;
         }
-        let theta_a = ((t_min - delta) / d).atan();
+        let theta_a = atan((t_min - delta) / d);
         let theta_b = if t_max.is_finite() {
-            ((t_max - delta) / d).atan()
+            atan((t_max - delta) / d)
         } else {
             FRAC_PI_2
         };
@@ -200,7 +244,7 @@ impl Equiangular {
     #[inline]
     pub fn sample(&self, u: f32) -> f32 {
         let theta = self.theta_a + u * (self.theta_b - self.theta_a);
-        self.delta + self.d * theta.tan()
+        self.delta + self.d * tan(theta)
     }
 
     /// The pdf at distance `t` (1/m).
@@ -209,6 +253,60 @@ impl Equiangular {
         let x = t - self.delta;
         self.d / ((self.theta_b - self.theta_a) * (self.d * self.d + x * x))
     }
+}
+
+/// arctan x (Cephes `atanf`, Moshier 1989): reduction to |x| ≤ tan(π/8) by the identities at π/4
+/// and π/2, then an odd degree-9 polynomial; relative error below 2⁻²¹. Equiangular sampling's
+/// angles (libm's `atanf` is a call and several times slower).
+#[inline]
+fn atan(x: f32) -> f32 {
+    use std::f32::consts::FRAC_PI_4;
+    let a = x.abs();
+    let (base, r) = if a > 2.414_213_6 {
+        (FRAC_PI_2, -1.0 / a)
+    } else if a > 0.414_213_57 {
+        (FRAC_PI_4, (a - 1.0) / (a + 1.0))
+    } else {
+        (0.0, a)
+    };
+    let z = r * r;
+    let p = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * r + r;
+    (base + p).copysign(x)
+}
+
+/// tan x for |x| < π/2 (Cephes `tanf`, Moshier 1989): reduction by multiples of π/4 in three
+/// parts (Cody & Waite), a degree-13 odd polynomial, and −1/tan for the upper octant; relative
+/// error below 2⁻²⁰ except within 2⁻²⁰ of ±π/2.
+#[inline]
+fn tan(x: f32) -> f32 {
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_5e-4;
+    const DP3: f32 = 3.774_895e-8;
+    let a = x.abs();
+    let mut j = (a * (4.0 / PI)) as u32;
+    if j & 1 == 1 {
+        j += 1;
+    }
+    let y = j as f32;
+    let z = ((a - y * DP1) - y * DP2) - y * DP3;
+    let zz = z * z;
+    let t = if a > 1e-4 {
+        let mut p = 9.385_402e-3;
+        for c in [
+            3.119_922_3e-3,
+            2.443_013_6e-2,
+            5.341_128e-2,
+            1.333_88e-1,
+            3.333_315_7e-1,
+        ] {
+            p = p * zz + c;
+        }
+        p * zz * z + z
+    } else {
+        z
+    };
+    let t = if j & 2 == 2 { -1.0 / t } else { t };
+    t.copysign(x)
 }
 
 /// Veach's power heuristic (β = 2) weight of a sample of pdf `f` against one of pdf `g`.
@@ -295,6 +393,30 @@ mod tests {
             let integral: f32 = (0..n).map(|i| free_flight_pdf(sigma, (i as f32 + 0.5) * h) * h).sum();
             assert!((integral + free_flight_survival(sigma, d) - 1.0).abs() < 1e-4, "{d}");
         }
+    }
+
+    #[test]
+    fn the_equiangular_trigonometry_matches_double_precision() {
+        // atan over ±1e4 and tan over (−π/2, π/2) on fine grids against f64.
+        let (mut worst_atan, mut worst_tan) = (0.0f64, 0.0f64);
+        let mut x = 1e-6f32;
+        while x < 1e4 {
+            for v in [x, -x] {
+                let want = (v as f64).atan();
+                worst_atan = worst_atan.max(((atan(v) as f64 - want) / want).abs());
+            }
+            x *= 1.001;
+        }
+        let n = 200_000;
+        for i in 1..n {
+            let th = (-FRAC_PI_2 + PI * i as f32 / n as f32) * (1.0 - 1e-6);
+            let want = (th as f64).tan();
+            worst_tan = worst_tan.max(((tan(th) as f64 - want) / want).abs());
+        }
+        assert!(worst_atan < 4.8e-7, "atan: {worst_atan:e}");
+        assert!(worst_tan < 9.6e-7, "tan: {worst_tan:e}");
+        assert_eq!((atan(0.0), tan(0.0)), (0.0, 0.0));
+        assert_eq!(atan(f32::INFINITY), FRAC_PI_2);
     }
 
     #[test]
