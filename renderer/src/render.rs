@@ -34,6 +34,22 @@ pub struct RenderOptions {
 }
 
 impl RenderOptions {
+    /// The options a scene file's `[render]` section asks for (spp, seed, depth, Russian
+    /// roulette, equiangular sampling), on `threads` threads, with or without a progress bar.
+    pub fn from_section(r: &crate::description::RenderSection, threads: Option<usize>, progress: bool) -> Self {
+        Self {
+            spp: r.spp,
+            seed: r.seed,
+            threads,
+            integrator: IntegratorSettings {
+                max_depth: r.max_depth,
+                rr_depth: r.rr_depth,
+                equiangular: r.equiangular,
+            },
+            progress,
+        }
+    }
+
     /// A quick look: 16 spp, 6 bounces.
     pub const fn preview() -> Self {
         Self {

@@ -9,7 +9,6 @@ use turbid_core::Image;
 use turbid_render::build::build_scene;
 use turbid_render::dataset::{DatasetPlan, GenerateOptions, Manifest, generate};
 use turbid_render::description::WavesKind;
-use turbid_render::integrator::IntegratorSettings;
 use turbid_render::render::{RenderOptions, render};
 
 const SPEC: &str = r#"
@@ -70,22 +69,7 @@ fn a_flicker_sequence_evolves_the_surface_and_writes_flicker_free_truth() {
         surface.waves = WavesKind::Flat;
         desc.caustics = None;
         let scene = build_scene(&desc, &plan.scene_path).expect("flat scene builds");
-        let r = &desc.render;
-        let flat = render(
-            &scene,
-            &RenderOptions {
-                spp: r.spp,
-                seed: r.seed,
-                threads: Some(1),
-                integrator: IntegratorSettings {
-                    max_depth: r.max_depth,
-                    rr_depth: r.rr_depth,
-                    equiangular: r.equiangular,
-                },
-                progress: false,
-            },
-        )
-        .expect("renders");
+        let flat = render(&scene, &RenderOptions::from_section(&desc.render, Some(1), false)).expect("renders");
         let written = Image::read(&out.join(format!("{}_flat.exr", f.name))).expect("flat exr");
         assert_eq!(
             written.plane("clean.G").expect("clean"),

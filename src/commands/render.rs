@@ -15,7 +15,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use turbid_render::build::{Overrides, apply_overrides, build_scene, load_description};
-use turbid_render::integrator::IntegratorSettings;
 use turbid_render::output::write_frame;
 use turbid_render::render::{RenderOptions, render};
 
@@ -88,17 +87,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         return sequence::run(args, &desc, scene, frames);
     }
     let r = &desc.render;
-    let options = RenderOptions {
-        spp: r.spp,
-        seed: r.seed,
-        threads: args.threads,
-        integrator: IntegratorSettings {
-            max_depth: r.max_depth,
-            rr_depth: r.rr_depth,
-            equiangular: r.equiangular,
-        },
-        progress: true,
-    };
+    let options = RenderOptions::from_section(r, args.threads, true);
     let frame = render(&scene, &options).map_err(anyhow::Error::msg)?;
     let name = base_name(args);
     let paths = write_frame(&args.out, &name, &frame, &scene, &desc, &args.scene, &options)
@@ -142,7 +131,6 @@ mod sequence {
     use serde::Serialize;
     use turbid_core::camera::{Keyframe, Pose, Trajectory};
     use turbid_render::description::SceneDescription;
-    use turbid_render::integrator::IntegratorSettings;
     use turbid_render::output::{PoseRecord, write_frame};
     use turbid_render::render::{RenderOptions, render};
     use turbid_render::scene::Scene;
@@ -230,17 +218,7 @@ mod sequence {
             anyhow::bail!("--fps {} must be a positive number", args.fps);
         }
         let r = &desc.render;
-        let options = RenderOptions {
-            spp: r.spp,
-            seed: r.seed,
-            threads: args.threads,
-            integrator: IntegratorSettings {
-                max_depth: r.max_depth,
-                rr_depth: r.rr_depth,
-                equiangular: r.equiangular,
-            },
-            progress: true,
-        };
+        let options = RenderOptions::from_section(r, args.threads, true);
         let name = super::base_name(args);
         let (mut sum, mut count, mut lowest) = (0.0f64, 0usize, f32::INFINITY);
         for m in &scene.geometry.meshes {

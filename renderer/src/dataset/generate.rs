@@ -27,7 +27,6 @@ use super::manifest::{FileRecord, FrameRecord, MANIFEST_FORMAT, Manifest, ShardR
 use super::spec::DatasetPlan;
 use super::truth::{board_corners, plane_homography};
 use crate::build::{build_scene, make_flicker_free};
-use crate::integrator::IntegratorSettings;
 use crate::output::{PoseRecord, write_frame};
 use crate::render::{RenderOptions, render};
 
@@ -202,17 +201,7 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
         let frame = plan.frame(index);
         let mut scene = build_scene(&frame.description, &plan.scene_path)?;
         let r = &frame.description.render;
-        let render_options = RenderOptions {
-            spp: r.spp,
-            seed: r.seed,
-            threads: options.threads,
-            integrator: IntegratorSettings {
-                max_depth: r.max_depth,
-                rr_depth: r.rr_depth,
-                equiangular: r.equiangular,
-            },
-            progress: false,
-        };
+        let render_options = RenderOptions::from_section(r, options.threads, false);
         let rendered = render(&scene, &render_options).map_err(|e| DatasetError::Output {
             dir: dir.clone(),
             message: format!("could not start the render threads: {e}"),

@@ -34,7 +34,6 @@ use super::generate::Shard;
 use super::manifest::FileRecord;
 use super::spec::DatasetPlan;
 use crate::build::{Overrides, apply_overrides, build_scene};
-use crate::integrator::IntegratorSettings;
 use crate::output::write_frame;
 use crate::render::{RenderOptions, render};
 
@@ -238,17 +237,7 @@ pub fn calibrate(plan: &DatasetPlan, settings: &CalibrationSettings) -> Result<V
             );
             let (scene, build_seconds) = timed(MIN_TIMED_SECONDS / 2.0, || Ok(build_scene(&desc, &plan.scene_path)?))?;
             let r = &desc.render;
-            let options = RenderOptions {
-                spp: r.spp,
-                seed: r.seed,
-                threads: Some(1),
-                integrator: IntegratorSettings {
-                    max_depth: r.max_depth,
-                    rr_depth: r.rr_depth,
-                    equiangular: r.equiangular,
-                },
-                progress: false,
-            };
+            let options = RenderOptions::from_section(r, Some(1), false);
             let (rendered, render_seconds) = timed(MIN_TIMED_SECONDS, || {
                 render(&scene, &options).map_err(|e| DatasetError::Output {
                     dir: scratch.clone(),
