@@ -3,6 +3,7 @@
 use turbid_core::Image;
 use turbid_eval::metrics::angular::mean_angular_error_map_deg;
 use turbid_eval::metrics::backscatter::{backscatter_relative_l2, veiling_light_relative_error};
+use turbid_eval::metrics::checker::ChartPatches;
 use turbid_eval::metrics::ciede2000::{PatchRect, mean_ciede2000, patch_ciede2000, patch_ciede2000_lab};
 use turbid_eval::metrics::psnr::{psnr, psnr_slices};
 use turbid_eval::metrics::ssim::{SsimParams, ssim, ssim_plane};
@@ -143,6 +144,12 @@ fn registry_evaluates_each_metric_from_its_inputs() {
         width: 4,
         height: 4,
     }];
+    // A grey patch (white 9.5's place) and a coloured one, both over the uniform grey image.
+    let chart = ChartPatches {
+        rects: vec![patches[0]; 2],
+        ids: vec![19, 1],
+        srgb_d65: vec![[0.25; 3], [0.25, 0.2, 0.1]],
+    };
     let inputs = MetricInputs {
         image: Some(&a),
         reference: Some(&b),
@@ -158,7 +165,7 @@ fn registry_evaluates_each_metric_from_its_inputs() {
         illuminant_map_estimate: Some(&a),
         illuminant_map_truth: Some(&b),
         mask: None,
-        chart: None,
+        chart: Some(&chart),
         patches: Some(&patches),
     };
     for m in Metric::ALL {
@@ -175,4 +182,14 @@ fn registry_evaluates_each_metric_from_its_inputs() {
     assert!(v(Metric::AngularErrorMap).abs() < 1e-3);
     assert!((v(Metric::Ciede2000) - v(Metric::CheckerCiede2000)).abs() < 1e-9);
     assert_eq!(v(Metric::FlickerFreePsnr), v(Metric::Psnr));
+    // The grey image is neutral (0°); scaled to the grey reference it matches that patch exactly,
+    // so the mean ΔE00 is half the coloured patch's ΔE00 against grey.
+    assert!(v(Metric::CheckerGreyAngularError).abs() < 1e-4);
+    let lab = turbid_eval::metrics::color::linear_rgb_to_lab;
+    let half = 0.5 * turbid_eval::metrics::ciede2000::ciede2000(lab([0.25; 3]), lab([0.25, 0.2, 0.1]));
+    assert!(
+        (v(Metric::CheckerCiede2000D65) - half).abs() < 1e-4,
+        "{}",
+        v(Metric::CheckerCiede2000D65)
+    );
 }
