@@ -7,8 +7,9 @@
 //! Last measured on the idle 2-core machine (2026-12-16, medians in ms, the previous idle figures
 //! in brackets): dcp_guided_color 28.0 (33.6), dcp_guided_gray 24.4, bianco 10.8 (10.5),
 //! grey_world 1.98 (4.3), grey_world_in_place 1.36 (1.68), grey_world_u8 1.84, clahe_lab 22.5
-//! (28.1), copy_rgb_planes 1.88; none of the four targets is met. Instructions per pixel per call (`valgrind
-//! --tool=callgrind` on `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0, halved;
+//! (28.1), copy_rgb_planes 1.88; none of the four targets is met. Instructions per pixel per
+//! call (`valgrind --tool=callgrind` on `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0,
+//! halved;
 //! glibc's `rep stos` memset counts one instruction a byte there): DCP 191 → 125, Bianco
 //! 73.5 → 72.2, grey world 17.1 → 8.5 (in place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
 //!
