@@ -187,12 +187,7 @@ impl Spectrum {
     pub fn sample(&self, wl: &SampledWavelengths) -> SampledSpectrum {
         match self {
             Spectrum::Constant { value } => Vec4::splat(*value),
-            _ => Vec4::new(
-                self.eval(wl.lambda.x),
-                self.eval(wl.lambda.y),
-                self.eval(wl.lambda.z),
-                self.eval(wl.lambda.w),
-            ),
+            _ => at_wavelengths(wl, |l| self.eval(l)),
         }
     }
 
@@ -336,14 +331,15 @@ impl SpectrumLookup {
     pub fn sample(&self, wl: &SampledWavelengths) -> SampledSpectrum {
         match &self.spectrum {
             Spectrum::Constant { value } => Vec4::splat(*value),
-            _ => Vec4::new(
-                self.eval(wl.lambda.x),
-                self.eval(wl.lambda.y),
-                self.eval(wl.lambda.z),
-                self.eval(wl.lambda.w),
-            ),
+            _ => at_wavelengths(wl, |l| self.eval(l)),
         }
     }
+}
+
+/// `f` at the four wavelengths of a path.
+#[inline(always)]
+fn at_wavelengths(wl: &SampledWavelengths, f: impl Fn(f32) -> f32) -> SampledSpectrum {
+    Vec4::new(f(wl.lambda.x), f(wl.lambda.y), f(wl.lambda.z), f(wl.lambda.w))
 }
 
 /// Planck's law B(λ, T) (W sr⁻¹ m⁻³), for λ in nm.
