@@ -45,7 +45,7 @@ use std::cell::Cell;
 use glam::{Vec3, Vec4};
 
 use crate::accel::{SurfaceHit, ray_epsilon};
-use crate::light::Light;
+use crate::light::{Light, cone_interval};
 use crate::material::{Material, fresnel_dielectric, reflect, refract};
 use crate::medium::MediumCoefficients;
 use crate::phase::{direction_around, henyey_greenstein, sample_henyey_greenstein_cos};
@@ -57,6 +57,9 @@ use crate::sampling::{
 };
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, SpectrumLookup};
+
+/// The default medium next-event estimation.
+pub const DEFAULT_MEDIUM_NEE: MediumNee = MediumNee::Both;
 
 /// Mean cosine of the lobe that samples a delta light's forward glow from diffuse surfaces.
 pub const GLOW_LOBE_G: f32 = 0.85;
@@ -218,6 +221,26 @@ pub struct Integrator<'s> {
     sigma_s: SpectrumLookup,
     /// The spectra of the first [`CACHED_LIGHTS`] lights, prepared likewise.
     light_lookups: Vec<SpectrumLookup>,
+    /// How medium segments combine distance and equiangular sampling.
+    medium_nee: MediumNee,
+    /// Whether the equiangular interval toward a spot light is clipped to its outer cone.
+    cone_clipping: bool,
+}
+
+/// How next-event estimation on a medium segment combines the distance-sampled point with an
+/// equiangular point toward a point or spot light (when equiangular sampling is on).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MediumNee {
+    /// NEE at both points, combined by the power heuristic: two shadow rays per segment.
+    Both,
+    /// One of the two per segment (one-sample MIS, Veach 1997 §9.2.4): the equiangular point with
+    /// probability `equiangular_probability`, else the distance-sampled one, weighted by the
+    /// balance heuristic over both densities. One shadow ray per segment; 1 samples
+    /// equiangularly only (distance sampling then serves only lights without equiangular sampling).
+    OneSample {
+        /// Probability of the equiangular strategy, in [0, 1].
+        equiangular_probability: f32,
+    },
 }
 
 /// A sampled light connection: the radiance (or intensity / r²) arriving at the shading point,
@@ -247,7 +270,24 @@ impl<'s> Integrator<'s> {
                 .take(CACHED_LIGHTS)
                 .map(|l| SpectrumLookup::new(l.spectrum()))
                 .collect(),
+            medium_nee: DEFAULT_MEDIUM_NEE,
+            cone_clipping: true,
         }
+    }
+
+    /// The same integrator with medium next-event estimation `medium_nee` (default
+    /// [`DEFAULT_MEDIUM_NEE`]): the same expectation; for tests and benchmarks.
+    pub fn with_medium_nee(mut self, medium_nee: MediumNee) -> Self {
+        self.medium_nee = medium_nee;
+        self
+    }
+
+    /// The same integrator with equiangular sampling toward spot lights over the whole segment
+    /// instead of only its part inside the outer cone: the same expectation, more variance; for
+    /// tests and benchmarks.
+    pub fn without_cone_clipping(mut self) -> Self {
+        self.cone_clipping = false;
+        self
     }
 
     /// The same integrator without forward-glow sampling at diffuse surfaces (plain cosine
@@ -591,31 +631,82 @@ impl<'s> Integrator<'s> {
         let last = depth >= self.settings.max_depth;
         let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
         let equiangular = match scene.lights.get(pick) {
-            Some(l @ (Light::Point { .. } | Light::Spot { .. })) if self.settings.equiangular => {
-                l.position().and_then(|c| Equiangular::new(origin, dir, c, 0.0, t_seg))
+            Some(Light::Point { position, .. }) if self.settings.equiangular => {
+                Equiangular::new(origin, dir, *position, 0.0, t_seg)
+            }
+            Some(Light::Spot {
+                position,
+                axis,
+                cos_outer,
+                ..
+            }) if self.settings.equiangular => {
+                if self.cone_clipping {
+                    // The spot is dark outside its outer cone: sample only the lit part of the segment.
+                    let Some((a, b)) = cone_interval(origin, dir, *position, *axis, *cos_outer, 0.0, t_seg) else {
+                        return Vec4::ZERO;
+                    };
+                    Equiangular::new(origin, dir, *position, a, b)
+                } else {
+                    Equiangular::new(origin, dir, *position, 0.0, t_seg)
+                }
             }
             _ => None,
         };
         let coeffs = ctx.coeffs;
         let mut l = Vec4::ZERO;
-        if let Some(sp) = scatter {
-            let p_d = sp.pdf;
-            let w = equiangular
-                .as_ref()
-                .map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
-            let x = origin + sp.t * dir;
-            let ld = self.light_nee_medium(pick, x, dir, last, ctx);
-            l += beta * sp.tr * coeffs.sigma_s * ld * (w / p_d);
-        }
-        if let Some(eq) = equiangular {
-            let t = eq.sample(ctx.sampler.next_f32());
-            if t > 0.0 && t < t_seg {
-                let p_e = eq.pdf(t);
-                let tr = coeffs.transmittance(t);
-                let w = power_heuristic(p_e, density.pdf(tr));
-                let x = origin + t * dir;
-                let ld = self.light_nee_medium(pick, x, dir, last, ctx);
-                l += beta * tr * coeffs.sigma_s * ld * (w / p_e);
+        match self.medium_nee {
+            MediumNee::Both => {
+                if let Some(sp) = scatter {
+                    let p_d = sp.pdf;
+                    let w = equiangular
+                        .as_ref()
+                        .map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
+                    let x = origin + sp.t * dir;
+                    let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                    l += beta * sp.tr * coeffs.sigma_s * ld * (w / p_d);
+                }
+                if let Some(eq) = equiangular {
+                    let t = eq.sample(ctx.sampler.next_f32());
+                    if t > 0.0 && t < t_seg {
+                        let p_e = eq.density(t);
+                        let tr = coeffs.transmittance(t);
+                        let w = power_heuristic(p_e, density.pdf(tr));
+                        let x = origin + t * dir;
+                        let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                        l += beta * tr * coeffs.sigma_s * ld * (w / p_e);
+                    }
+                }
+            }
+            MediumNee::OneSample {
+                equiangular_probability,
+            } => {
+                // One strategy per segment, chosen with probability c_e (equiangular) or 1 − c_e
+                // (the distance sample), weighted by the balance heuristic over both:
+                // f / (c_e p_e + (1 − c_e) p_d).
+                let c_e = match (&equiangular, &density) {
+                    (None, _) => 0.0,
+                    (Some(_), DistanceDensity::None) => 1.0,
+                    (Some(_), _) => equiangular_probability,
+                };
+                let pick_equiangular = c_e >= 1.0 || (c_e > 0.0 && ctx.sampler.next_f32() < c_e);
+                if pick_equiangular {
+                    if let Some(eq) = equiangular {
+                        let t = eq.sample(ctx.sampler.next_f32());
+                        if t > 0.0 && t < t_seg {
+                            let tr = coeffs.transmittance(t);
+                            let p = c_e * eq.density(t) + (1.0 - c_e) * density.pdf(tr);
+                            let x = origin + t * dir;
+                            let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                            l += beta * tr * coeffs.sigma_s * ld * (1.0 / p);
+                        }
+                    }
+                } else if let Some(sp) = scatter {
+                    let p_e = equiangular.as_ref().map_or(0.0, |eq| eq.pdf(sp.t));
+                    let p = (1.0 - c_e) * sp.pdf + c_e * p_e;
+                    let x = origin + sp.t * dir;
+                    let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                    l += beta * sp.tr * coeffs.sigma_s * ld * (1.0 / p);
+                }
             }
         }
         l

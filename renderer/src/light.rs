@@ -196,6 +196,80 @@ pub fn sample_spot_emission(axis: Vec3, cos_inner: f32, cos_outer: f32, u: Vec2)
     (dir, pdf)
 }
 
+/// The part of the segment `origin + t dir`, t ∈ [`t_min`, `t_max`] (unit `dir`, `t_max` may be
+/// ∞), that lies inside the convex cone of half-angle acos(`cos_angle`) about the unit `axis`
+/// with its apex at `apex`: {x : axis·(x − apex) ≥ cos_angle |x − apex|}. A line meets a convex
+/// cone in one interval (possibly empty or unbounded), found from the quadratic
+/// g(t) = (axis·u)² − cos²|u|², u = origin − apex + t dir: g ≥ 0 holds on the double cone, and the
+/// piece with axis·u ≥ 0 is the forward nappe. Each end r is moved out by (1 + |origin − apex| +
+/// |r|)·2⁻¹² so that rounding never cuts off part of the cone (the caller samples a superset).
+///
+/// `None` when the segment misses the cone. Only for `cos_angle` > 0 (half-angles below 90°, the
+/// cone is convex); for wider cones the whole segment is returned.
+pub fn cone_interval(
+    origin: Vec3,
+    dir: Vec3,
+    apex: Vec3,
+    axis: Vec3,
+    cos_angle: f32,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, f32)> {
+    if !(t_max > t_min) {
+        return None;
+    }
+    if !(cos_angle > 0.0) {
+        return Some((t_min, t_max));
+    }
+    // In f64: the quadratic's coefficients cancel for rays near the cone's surface.
+    let (w, d, a) = ((origin - apex).as_dvec3(), dir.as_dvec3(), axis.as_dvec3());
+    let k2 = f64::from(cos_angle) * f64::from(cos_angle);
+    let (da, wa) = (d.dot(a), w.dot(a));
+    let qa = da * da - k2 * d.dot(d);
+    let half_b = wa * da - k2 * w.dot(d);
+    let qc = wa * wa - k2 * w.dot(w);
+    let disc = (half_b * half_b - qa * qc).max(0.0);
+    // The roots by the stable form q = −(b/2 + sign(b/2)·√disc): t = q/A and C/q.
+    let q = -(half_b + disc.sqrt().copysign(half_b));
+    let (lo, hi) = if qa.abs() < 1e-12 {
+        // The ray is parallel to the cone's surface: g is linear, one root C / (−2·b/2).
+        if half_b == 0.0 {
+            return Some((t_min, t_max));
+        }
+        let r = -qc / (2.0 * half_b);
+        // The forward nappe lies on the side where axis·u grows.
+        if da > 0.0 {
+            (r, f64::INFINITY)
+        } else {
+            (f64::NEG_INFINITY, r)
+        }
+    } else {
+        let (r1, r2) = {
+            let x = q / qa;
+            let y = if q != 0.0 { qc / q } else { x };
+            (x.min(y), x.max(y))
+        };
+        if qa > 0.0 {
+            // Steeper than the cone: the line crosses both nappes, (−∞, r1] and [r2, ∞).
+            if da > 0.0 {
+                (r2, f64::INFINITY)
+            } else {
+                (f64::NEG_INFINITY, r1)
+            }
+        } else {
+            // Shallower: inside [r1, r2] of one nappe, or missing the cone.
+            if half_b * half_b - qa * qc < 0.0 || wa + 0.5 * (r1 + r2) * da < 0.0 {
+                return None;
+            }
+            (r1, r2)
+        }
+    };
+    let margin = |t: f64| (1.0 + w.length() + t.abs()) * (1.0 / 4096.0);
+    let lo = (lo - margin(lo)).max(f64::from(t_min)) as f32;
+    let hi = (hi + margin(hi)).min(f64::from(t_max)) as f32;
+    (hi > lo).then_some((lo, hi))
+}
+
 /// An emitting surface's emission: radiance (W m⁻² sr⁻¹) times a normalised spectrum, from the
 /// front face only unless `two_sided`.
 #[derive(Clone, Debug)]
@@ -254,6 +328,81 @@ mod tests {
             })
             .sum();
         assert!((spot.power() as f64 / q - 1.0).abs() < 1e-4, "{} vs {q}", spot.power());
+    }
+
+    #[test]
+    fn the_cone_interval_matches_brute_force_membership_along_random_rays() {
+        // Random rays (origins around the apex, some within 1 mm of it and some behind the light),
+        // random cones of 5°–85°: every point of the segment inside the cone (by the definition,
+        // in f64) lies in the interval, and every point of the interval shrunk by its margin is
+        // inside. 2001 points per ray.
+        use crate::rng::Sampler;
+        use crate::sampling::uniform_sphere;
+        let mut s = Sampler::new(11, 0, 0);
+        let (mut inside_rays, mut missing_rays, mut unbounded) = (0, 0, 0);
+        for i in 0..4000 {
+            let apex = Vec3::new(0.3, -0.2, 0.5);
+            let axis = uniform_sphere(s.next_2d());
+            let half_angle = (5.0 + 80.0 * s.next_f32()).to_radians();
+            let cos_angle = half_angle.cos();
+            let dir = uniform_sphere(s.next_2d());
+            let radius = match i % 4 {
+                0 => 1e-3,
+                1 => 0.3,
+                _ => 3.0,
+            };
+            let mut origin = apex + radius * s.next_f32() * uniform_sphere(s.next_2d());
+            if i % 5 == 0 {
+                // Behind the light: the ray starts on the far side of the apex from the beam.
+                origin = apex - axis * (0.5 + s.next_f32()) + 0.2 * uniform_sphere(s.next_2d());
+            }
+            let t_max = if i % 7 == 0 {
+                f32::INFINITY
+            } else {
+                0.5 + 6.0 * s.next_f32()
+            };
+            let t_end = if t_max.is_finite() { t_max } else { 50.0 };
+            let inside = |t: f32| {
+                let u = (origin + t * dir - apex).as_dvec3();
+                axis.as_dvec3().dot(u) >= f64::from(cos_angle) * u.length()
+            };
+            let interval = cone_interval(origin, dir, apex, axis, cos_angle, 0.0, t_max);
+            let n = 2000;
+            let ts = (0..=n).map(|k| (t_end * k as f32 / n as f32).min(t_end));
+            match interval {
+                None => {
+                    missing_rays += 1;
+                    for t in ts {
+                        assert!(!inside(t), "ray {i}: t = {t} inside but no interval");
+                    }
+                }
+                Some((lo, hi)) => {
+                    inside_rays += 1;
+                    unbounded += usize::from(hi.is_infinite());
+                    assert!(lo >= 0.0 && hi <= t_max && lo < hi, "ray {i}: [{lo}, {hi}]");
+                    let margin = |t: f32| (1.0 + (origin - apex).length() + t.abs()) / 4096.0 * 1.01;
+                    for t in ts {
+                        if inside(t) {
+                            assert!(t >= lo && t <= hi, "ray {i}: t = {t} inside, interval [{lo}, {hi}]");
+                        } else if t > lo + margin(lo) && t < hi - margin(hi) {
+                            panic!("ray {i}: t = {t} outside the cone, in the interval [{lo}, {hi}]");
+                        }
+                    }
+                }
+            }
+        }
+        // The rays exercise every case.
+        assert!(
+            inside_rays > 500 && missing_rays > 500 && unbounded > 20,
+            "{inside_rays} {missing_rays} {unbounded}"
+        );
+        // Wide cones are returned whole; a ray through the apex along the axis is inside everywhere.
+        assert_eq!(
+            cone_interval(Vec3::ZERO, Vec3::X, Vec3::ZERO, Vec3::Z, -0.1, 0.0, 2.0),
+            Some((0.0, 2.0))
+        );
+        let (lo, hi) = cone_interval(Vec3::new(0.0, 0.0, -1.0), Vec3::Z, Vec3::ZERO, Vec3::Z, 0.9, 0.0, 3.0).unwrap();
+        assert!((lo - 1.0).abs() < 1e-3 && hi == 3.0, "[{lo}, {hi}]");
     }
 
     #[test]

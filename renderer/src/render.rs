@@ -104,6 +104,12 @@ pub struct RenderedFrame {
 
 /// Renders `scene` with `options`.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<RenderedFrame, String> {
+    render_with(scene, options, &Integrator::new(scene, options.integrator))
+}
+
+/// Renders `scene` with `options` by `integrator` (an [`Integrator`] of the same scene whose
+/// sampling strategies were changed from the defaults; `options.integrator` is not read).
+pub fn render_with(scene: &Scene, options: &RenderOptions, integrator: &Integrator) -> Result<RenderedFrame, String> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         builder = builder.num_threads(n.max(1));
@@ -112,7 +118,6 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<RenderedFrame, S
         .build()
         .map_err(|e| format!("could not start the render threads: {e}"))?;
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let integrator = Integrator::new(scene, options.integrator);
     let response = match &scene.sensor {
         Some(sensor) => SpectralResponse::from_sensitivity(&sensor.sensitivity).map_err(|e| e.to_string())?,
         None => SpectralResponse::Cie1931,
@@ -137,7 +142,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<RenderedFrame, S
             .map(|y| {
                 let rays = Cell::new(0u64);
                 let row = (0..w)
-                    .map(|x| render_pixel(scene, &integrator, &response, options, x, y, &rays))
+                    .map(|x| render_pixel(scene, integrator, &response, options, x, y, &rays))
                     .collect();
                 bar.inc(1);
                 (row, rays.get())

@@ -208,12 +208,16 @@ pub fn free_flight_survival(sigma_t: Vec4, d: f32) -> f32 {
 /// "Importance Sampling Techniques for Path Tracing in Participating Media", EGSR): with Δ the
 /// distance along the ray to the point's foot and D the point's distance from the ray,
 /// p(t) = D / ((θ_b − θ_a)(D² + (t − Δ)²)) on [t_min, t_max], which cancels the 1/r² of the light.
+/// The interval may be any part of a segment (the integrator clips it to a spot light's cone); the
+/// density is 0 outside it.
 #[derive(Clone, Copy, Debug)]
 pub struct Equiangular {
     delta: f32,
     d: f32,
     theta_a: f32,
     theta_b: f32,
+    t_min: f32,
+    t_max: f32,
 }
 
 impl Equiangular {
@@ -237,6 +241,8 @@ impl Equiangular {
             d,
             theta_a,
             theta_b,
+            t_min,
+            t_max,
         })
     }
 
@@ -247,9 +253,19 @@ impl Equiangular {
         self.delta + self.d * tan(theta)
     }
 
-    /// The pdf at distance `t` (1/m).
+    /// The pdf at distance `t` (1/m): 0 outside [t_min, t_max].
     #[inline]
     pub fn pdf(&self, t: f32) -> f32 {
+        if !(t >= self.t_min && t <= self.t_max) {
+            return 0.0;
+        }
+        self.density(t)
+    }
+
+    /// The density's formula at `t`, without the interval test: for the distances
+    /// [`Self::sample`] returns (inside the interval up to rounding).
+    #[inline]
+    pub fn density(&self, t: f32) -> f32 {
         let x = t - self.delta;
         self.d / ((self.theta_b - self.theta_a) * (self.d * self.d + x * x))
     }

@@ -1,0 +1,207 @@
+//! Medium next-event estimation toward spot lights: every strategy (distance-sampled and
+//! equiangular NEE with the power heuristic, one-sample MIS between them, equiangular only, the
+//! equiangular interval clipped to the spot's cone or not) has the same expectation.
+//!
+//! Single scattering is compared with an f64 quadrature of its definition; multiple scattering
+//! over a diffuse floor with the previous estimator (both strategies on the whole segment). Fixed
+//! seeds; agreement within 4 standard errors.
+
+use std::cell::Cell;
+
+use glam::{DVec3, Vec3};
+use turbid_core::camera::{Camera, Pose};
+use turbid_render::accel::Geometry;
+use turbid_render::integrator::{Integrator, IntegratorSettings, MediumNee};
+use turbid_render::light::Light;
+use turbid_render::material::Material;
+use turbid_render::medium::HomogeneousMedium;
+use turbid_render::mesh::TriangleMesh;
+use turbid_render::phase::{PhaseFunction, henyey_greenstein};
+use turbid_render::rng::Sampler;
+use turbid_render::scene::Scene;
+use turbid_render::spectrum::{SampledWavelengths, Spectrum};
+use turbid_render::texture::Texture;
+
+const SIGMA_A: f32 = 0.15;
+const SIGMA_S: f32 = 0.4;
+const G: f32 = 0.7;
+const INTENSITY: f32 = 5.0;
+
+/// A spot at `c` with its axis along `axis`, inner and outer half-angles in degrees, in a
+/// homogeneous grey medium; a diffuse floor at z = `floor` if given.
+fn spot_scene(c: Vec3, axis: Vec3, inner_deg: f32, outer_deg: f32, floor: Option<f32>) -> Scene {
+    let cam = Camera::pinhole_from_fov(8, 8, 0.5f64.to_radians()).unwrap();
+    let pose = Pose::look_at(DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0), DVec3::Y).unwrap();
+    let meshes = floor.map_or_else(Vec::new, |z| vec![TriangleMesh::rectangle(0.0, 0.0, z, 20.0, 20.0, 0)]);
+    Scene::new(
+        Geometry::new(meshes),
+        vec![Material::Diffuse {
+            albedo: Texture::Constant(Vec3::splat(0.6)),
+        }],
+        vec![],
+        vec![Light::Spot {
+            position: c,
+            axis: axis.normalize(),
+            intensity: INTENSITY,
+            cos_inner: inner_deg.to_radians().cos(),
+            cos_outer: outer_deg.to_radians().cos(),
+            spectrum: Spectrum::constant(1.0),
+        }],
+        HomogeneousMedium {
+            sigma_a: Spectrum::constant(SIGMA_A),
+            sigma_s: Spectrum::constant(SIGMA_S),
+            phase: PhaseFunction::HenyeyGreenstein { g: G },
+            surface_z: None,
+        },
+        cam,
+        pose,
+    )
+}
+
+/// smoothstep in f64, a step at `e1` when the edges coincide (the spot profile's definition).
+fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
+    if e1 <= e0 {
+        return if x >= e1 { 1.0 } else { 0.0 };
+    }
+    let s = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
+/// B = ∫₀^∞ e^{−σ_t t} σ_s p(θ) I(ψ) e^{−σ_t r} / r² dt along the ray from the origin along +z,
+/// with I(ψ) the spot profile at the angle ψ from its axis, by the composite Simpson rule in the
+/// equiangular variable θ (t = Δ + D tan θ), 400 000 intervals.
+fn spot_single_scatter_quadrature(c: Vec3, axis: Vec3, inner_deg: f64, outer_deg: f64) -> f64 {
+    let (c, axis) = (c.as_dvec3(), axis.as_dvec3().normalize());
+    let (sigma_t, sigma_s) = ((SIGMA_A + SIGMA_S) as f64, SIGMA_S as f64);
+    let (cos_i, cos_o) = (inner_deg.to_radians().cos(), outer_deg.to_radians().cos());
+    let dir = DVec3::Z;
+    let delta = c.dot(dir);
+    let d = (c - delta * dir).length();
+    let theta_a = (-delta / d).atan();
+    let theta_b = std::f64::consts::FRAC_PI_2 - 1e-9;
+    let n = 400_000;
+    let h = (theta_b - theta_a) / n as f64;
+    let f = |theta: f64| {
+        let t = delta + d * theta.tan();
+        let to_light = c - t * dir;
+        let r = to_light.length();
+        let cos = dir.dot(to_light / r);
+        let p = henyey_greenstein(cos as f32, G) as f64;
+        let i = INTENSITY as f64 * smoothstep(cos_o, cos_i, axis.dot(-to_light / r));
+        (-sigma_t * t).exp() * sigma_s * p * i * (-sigma_t * r).exp() / (r * r) * d / theta.cos().powi(2)
+    };
+    let mut sum = f(theta_a) + f(theta_b);
+    for i in 1..n {
+        sum += f(theta_a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    sum * h / 3.0
+}
+
+/// Mean and standard error of the total radiance (R of the first wavelength: the medium is grey)
+/// of the camera ray along +z over `n` paths.
+fn estimate(integrator: &Integrator, n: u64, seed: u64) -> (f64, f64) {
+    let rays = Cell::new(0);
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for i in 0..n {
+        let mut sampler = Sampler::new(seed, i, 0);
+        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+        let s = integrator.camera_sample(Vec3::ZERO, Vec3::Z, wl, &mut sampler, &rays);
+        let v = (s.direct + s.backscatter).x as f64;
+        s1 += v;
+        s2 += v * v;
+    }
+    let mean = s1 / n as f64;
+    let var = (s2 / n as f64 - mean * mean).max(0.0) * n as f64 / (n - 1) as f64;
+    (mean, (var / n as f64).sqrt())
+}
+
+/// The strategies: (name, medium NEE, clipping to the cone).
+fn strategies() -> Vec<(&'static str, MediumNee, bool)> {
+    let one = |c: f32| MediumNee::OneSample {
+        equiangular_probability: c,
+    };
+    vec![
+        ("both, whole segment", MediumNee::Both, false),
+        ("both, clipped", MediumNee::Both, true),
+        ("one-sample 0.5, clipped", one(0.5), true),
+        ("one-sample 0.5, whole segment", one(0.5), false),
+        ("equiangular only, clipped", one(1.0), true),
+    ]
+}
+
+fn integrator<'s>(scene: &'s Scene, max_depth: u32, nee: MediumNee, clipping: bool) -> Integrator<'s> {
+    let i = Integrator::new(
+        scene,
+        IntegratorSettings {
+            max_depth,
+            rr_depth: 100,
+            equiangular: true,
+        },
+    )
+    .with_medium_nee(nee)
+    .without_glow_sampling();
+    if clipping { i } else { i.without_cone_clipping() }
+}
+
+/// Spots whose beams cross the camera ray: a hard edge across the ray, a smooth falloff, a light
+/// behind the camera shining past it, and a wide smooth cone the ray starts in.
+fn spots() -> Vec<(Vec3, Vec3, f32, f32)> {
+    vec![
+        (Vec3::new(0.8, 0.0, 1.0), Vec3::new(-1.0, 0.0, 0.6), 15.0, 15.0),
+        (Vec3::new(0.6, -0.3, 1.5), Vec3::new(-1.0, 0.4, 0.3), 10.0, 30.0),
+        (Vec3::new(0.3, 0.1, -0.8), Vec3::new(-0.1, 0.0, 1.0), 8.0, 8.0),
+        (Vec3::new(-0.2, 0.3, -0.2), Vec3::new(0.1, -0.2, 1.0), 40.0, 70.0),
+    ]
+}
+
+#[test]
+fn single_scattering_of_spot_lights_matches_quadrature_with_every_strategy() {
+    for (k, (c, axis, inner, outer)) in spots().into_iter().enumerate() {
+        let scene = spot_scene(c, axis, inner, outer, None);
+        let expected = spot_single_scatter_quadrature(c, axis, inner as f64, outer as f64);
+        for (name, nee, clipping) in strategies() {
+            let (mean, se) = estimate(&integrator(&scene, 1, nee, clipping), 200_000, 20 + k as u64);
+            assert!(
+                (mean - expected).abs() < 4.0 * se,
+                "spot {k}, {name}: {mean} vs quadrature {expected} (4 se = {})",
+                4.0 * se
+            );
+            assert!(
+                se / expected < 0.02,
+                "spot {k}, {name}: the test must resolve 2 %: se {se}"
+            );
+        }
+    }
+}
+
+#[test]
+fn multiple_scattering_over_a_floor_has_the_same_mean_with_every_strategy() {
+    // Up to 4 vertices, the floor 3 m ahead: medium → surface → medium paths use every segment kind.
+    for (k, (c, axis, inner, outer)) in spots().into_iter().enumerate().take(2) {
+        let scene = spot_scene(c, axis, inner, outer, Some(3.0));
+        let all = strategies();
+        let (reference_mean, reference_se) = estimate(&integrator(&scene, 4, all[0].1, all[0].2), 200_000, 40);
+        for (name, nee, clipping) in &all[1..] {
+            let (mean, se) = estimate(&integrator(&scene, 4, *nee, *clipping), 200_000, 41 + k as u64);
+            let tolerance = 4.0 * (se * se + reference_se * reference_se).sqrt();
+            assert!(
+                (mean - reference_mean).abs() < tolerance,
+                "spot {k}, {name}: {mean} vs the previous estimator's {reference_mean} (4 se = {tolerance})"
+            );
+            assert!(se / mean < 0.03, "spot {k}, {name}: se {se} of {mean}");
+        }
+    }
+}
+
+#[test]
+fn clipping_to_a_hard_edged_cone_lowers_the_variance() {
+    // The narrow hard-edged beam crosses 0.5 m of a ray that the light sees over ±60°: clipped,
+    // every equiangular sample is lit; the standard error falls at least by a third.
+    let scene = spot_scene(Vec3::new(0.8, 0.0, 1.0), Vec3::new(-1.0, 0.0, 0.6), 15.0, 15.0, None);
+    let se = |clipping| estimate(&integrator(&scene, 1, MediumNee::Both, clipping), 100_000, 60).1;
+    let (clipped, whole) = (se(true), se(false));
+    assert!(
+        clipped < 0.67 * whole,
+        "standard error clipped {clipped}, whole segment {whole}"
+    );
+}
