@@ -22,8 +22,16 @@
 //! heuristic with BSDF/phase sampling for area lights. In the medium, single scattering from
 //! point and spot lights — the backscatter that dominates underwater images with artificial
 //! light — is also sampled equiangularly (Kulla & Fajardo 2012) on every segment, and combined
-//! with the distance-sampled estimate by the power heuristic. Russian roulette after
-//! `rr_depth` vertices.
+//! with the distance-sampled estimate by the power heuristic ([`MediumNee::Both`], the default).
+//! Toward a spot light the equiangular density is restricted to the part of the segment inside
+//! the light's outer cone ([`crate::light::cone_interval`], renormalised there, 0 outside, and the
+//! same density enters both MIS weights), since the light is dark elsewhere; a segment that misses
+//! the cone gets no NEE toward that spot at all. On `tools/mitsuba/scenes/bench-spot.toml` (a
+//! hard-edged 22° spot) this halves the RMSE of a 16-spp render (0.117 → 0.066) at 0.7 % fewer
+//! instructions per path. One-sample MIS between the two strategies
+//! ([`MediumNee::OneSample`]: one shadow ray instead of two, 10 % fewer instructions) has the same
+//! expectation but lost at equal time on both spot scenes (figures in `tools/mitsuba/README.md`),
+//! so it is an option only. Russian roulette after `rr_depth` vertices.
 //!
 //! Forward glow: in a forward-scattering medium a diffuse surface is lit not only by a point,
 //! spot or directional light itself but by the light's forward-scattered halo, which arrives

@@ -5,6 +5,9 @@
 //! [`crate::illuminant`]); its spectral intensity is I(λ) = I₀ S(λ) with S normalised. A
 //! directional light's `irradiance` E is in W/m² on a surface facing it. An emitter's `radiance`
 //! is in W/(m² sr). The spot profile is pbrt-v4's: I(θ) = I₀ smoothstep(cos θ_outer, cos θ_inner, cos θ).
+//!
+//! [`cone_interval`] gives the part of a ray segment inside a spot's outer cone (where it can be
+//! lit at all), to which the integrator restricts equiangular sampling.
 
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
