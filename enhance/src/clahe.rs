@@ -23,7 +23,7 @@
 
 use rayon::prelude::*;
 
-use crate::util::{fast_cbrt_nodiv, floor_small, round_nonneg, small_int};
+use crate::util::{dispatch, fast_cbrt_nodiv, floor_small, round_nonneg, small_int};
 
 /// Parameters; [`ClaheParams::default`] is 8×8 tiles, clip 2.0.
 #[derive(Clone, Copy, Debug)]
@@ -261,20 +261,20 @@ fn lab_finv(f: f32) -> f32 {
 /// in a loop of their own. Bins and LUT indices are taken with exact float floor/round
 /// ([`crate::util::floor_small`], [`crate::util::round_nonneg`]) rather than `f32::round`
 /// (a library call on x86-64 without SSE4.1) and saturating `as` conversions, which keep those
-/// loops from vectorising; the results are the same.
+/// loops from vectorising; the results are the same. Both passes run row by row under
+/// [`crate::util::dispatch`] (AVX2 where the CPU has it; the same bits on every path and at any
+/// thread count).
 pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<f32>; 3] {
     let n = w * h;
     let fwd = turbid_core::color::LINEAR_SRGB_TO_XYZ.to_cols_array();
     let mut bins = vec![0u8; n];
     bins.par_chunks_mut(w).enumerate().for_each(|(y, bc)| {
         let s = y * w..(y + 1) * w;
-        let (pr, pg, pb) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
-        for x in 0..w {
-            let yy = fwd[1] * pr[x] + fwd[4] * pg[x] + fwd[7] * pb[x];
-            // L* on OpenCV's 8-bit scale (L · 255/100).
-            let v = (116.0 * lab_f(yy) - 16.0) * 2.55;
-            bc[x] = small_int(round_nonneg(v.clamp(0.0, 255.0))) as u8;
-        }
+        dispatch(BinRow {
+            rgb: [&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]],
+            fwd: &fwd,
+            out: bc,
+        })
     });
     let luts = tile_luts(&bins, w, h, p);
     drop(bins);
@@ -298,82 +298,167 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
         .zip(o2.par_chunks_mut(w))
         .enumerate()
         .for_each_init(
-            || {
-                (
-                    // Each LUT with its last entry repeated, so bin i + 1 needs no check.
-                    vec![[0.0f32; BINS + 1]; p.tiles_x],
-                    [(); 4].map(|_| vec![0.0f32; w]),
-                    [(); 4].map(|_| vec![0.0f32; w]),
-                    vec![0u32; w],
-                )
+            || LabRowScratch {
+                // Each LUT with its last entry repeated, so bin i + 1 needs no check.
+                rowluts: vec![[0.0f32; BINS + 1]; p.tiles_x],
+                f: [(); 4].map(|_| vec![0.0f32; w]),
+                g: [(); 4].map(|_| vec![0.0f32; w]),
+                ix: vec![0u32; w],
             },
-            |(rowluts, [fx, fy, fz, lv], [ga, gb, gc, gd], ix), (y, ((c0, c1), c2))| {
+            |scratch, (y, ((c0, c1), c2))| {
                 let s = y * w..(y + 1) * w;
-                let (pr, pg, pb) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
-                let (fx, fy, fz, lv) = (&mut fx[..w], &mut fy[..w], &mut fz[..w], &mut lv[..w]);
-                let ix = &mut ix[..w];
-                // f_x, f_y, f_z, L* (8-bit scale, clamped to the LUT), its bin and fraction.
-                for x in 0..w {
-                    let (r, g, b) = (pr[x], pg[x], pb[x]);
-                    let xx = fwd[0] * r + fwd[3] * g + fwd[6] * b;
-                    let yy = fwd[1] * r + fwd[4] * g + fwd[7] * b;
-                    let zz = fwd[2] * r + fwd[5] * g + fwd[8] * b;
-                    fx[x] = lab_f(xx * (1.0 / XN));
-                    fy[x] = lab_f(yy);
-                    fz[x] = lab_f(zz * (1.0 / ZN));
-                    let val = ((116.0 * fy[x] - 16.0) * 2.55).clamp(0.0, 255.0);
-                    let i0 = floor_small(val).min((BINS - 2) as f32);
-                    ix[x] = small_int(i0);
-                    lv[x] = val - i0;
-                }
-                // The vertical blend is the same for the whole row: blend each tile column's
-                // two LUTs once, then each pixel blends two LUTs horizontally.
-                let (ty1, ty2, ya) = ys[y];
-                let ya1 = 1.0 - ya;
-                for (tx, rl) in rowluts.iter_mut().enumerate() {
-                    let (l1, l2) = (&luts[ty1 * p.tiles_x + tx], &luts[ty2 * p.tiles_x + tx]);
-                    for b in 0..BINS {
-                        rl[b] = l1[b] * ya1 + l2[b] * ya;
-                    }
-                    rl[BINS] = rl[BINS - 1];
-                }
-                // The look-ups alone (scalar), run by run of the same two tiles.
-                for &(x0, x1, t1, t2) in &segs {
-                    let (l1, l2) = (&rowluts[t1], &rowluts[t2]);
-                    let it = ix[x0..x1]
-                        .iter()
-                        .zip(&mut ga[x0..x1])
-                        .zip(&mut gb[x0..x1])
-                        .zip(&mut gc[x0..x1])
-                        .zip(&mut gd[x0..x1]);
-                    for ((((&i, a0), a1), b0), b1) in it {
-                        let i = (i & 0xff) as usize;
-                        *a0 = l1[i];
-                        *a1 = l1[i + 1];
-                        *b0 = l2[i];
-                        *b1 = l2[i + 1];
-                    }
-                }
-                // The interpolation (vectorised): linear between bins, then between tiles.
-                let (ga, gb, gc, gd, xa) = (&ga[..w], &gb[..w], &gc[..w], &gd[..w], &xa[..w]);
-                for x in 0..w {
-                    let f = lv[x];
-                    let a = ga[x] + (gb[x] - ga[x]) * f;
-                    let b = gc[x] + (gd[x] - gc[x]) * f;
-                    lv[x] = a + (b - a) * xa[x];
-                }
-                // Back to RGB with a*, b* kept: f_x and f_z move with f_y.
-                for x in 0..w {
-                    let fy_new = (lv[x] * (1.0 / 2.55) + 16.0) * (1.0 / 116.0);
-                    let d = fy_new - fy[x];
-                    let (xn, yn, zn) = (XN * lab_finv(fx[x] + d), lab_finv(fy_new), ZN * lab_finv(fz[x] + d));
-                    c0[x] = m[0] * xn + m[3] * yn + m[6] * zn;
-                    c1[x] = m[1] * xn + m[4] * yn + m[7] * zn;
-                    c2[x] = m[2] * xn + m[5] * yn + m[8] * zn;
-                }
+                dispatch(LabRow {
+                    rgb: [&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]],
+                    fwd: &fwd,
+                    m: &m,
+                    luts: &luts,
+                    tiles_x: p.tiles_x,
+                    yw: ys[y],
+                    segs: &segs,
+                    xa: &xa,
+                    scratch,
+                    out: [c0, c1, c2],
+                })
             },
         );
     out
+}
+
+/// Pass 1 of [`clahe_lab`] over one row: the 8-bit bin of each pixel's L*, for [`dispatch`].
+struct BinRow<'a> {
+    rgb: [&'a [f32]; 3],
+    fwd: &'a [f32; 9],
+    out: &'a mut [u8],
+}
+
+impl pulp::WithSimd for BinRow<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let (fwd, bc) = (self.fwd, self.out);
+        let w = bc.len();
+        let [pr, pg, pb] = self.rgb.map(|p| &p[..w]);
+        for x in 0..w {
+            let yy = fwd[1] * pr[x] + fwd[4] * pg[x] + fwd[7] * pb[x];
+            // L* on OpenCV's 8-bit scale (L · 255/100).
+            let v = (116.0 * lab_f(yy) - 16.0) * 2.55;
+            bc[x] = small_int(round_nonneg(v.clamp(0.0, 255.0))) as u8;
+        }
+    }
+}
+
+/// Per-task scratch rows of [`LabRow`].
+struct LabRowScratch {
+    rowluts: Vec<[f32; BINS + 1]>,
+    /// f_x, f_y, f_z and L* (then its fraction between bins, then the new L*).
+    f: [Vec<f32>; 4],
+    /// The four LUT entries of each pixel.
+    g: [Vec<f32>; 4],
+    /// The bin of each pixel.
+    ix: Vec<u32>,
+}
+
+/// Pass 2 of [`clahe_lab`] over one row, for [`dispatch`].
+struct LabRow<'a> {
+    rgb: [&'a [f32]; 3],
+    fwd: &'a [f32; 9],
+    m: &'a [f32; 9],
+    luts: &'a [[f32; BINS]],
+    tiles_x: usize,
+    /// The row's (tile 1, tile 2, weight of 2).
+    yw: (usize, usize, f32),
+    segs: &'a [(usize, usize, usize, usize)],
+    xa: &'a [f32],
+    scratch: &'a mut LabRowScratch,
+    out: [&'a mut [f32]; 3],
+}
+
+impl pulp::WithSimd for LabRow<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let LabRow {
+            rgb,
+            fwd,
+            m,
+            luts,
+            tiles_x,
+            yw: (ty1, ty2, ya),
+            segs,
+            xa,
+            scratch,
+            out: [c0, c1, c2],
+        } = self;
+        let w = c0.len();
+        let (c1, c2) = (&mut c1[..w], &mut c2[..w]);
+        let [pr, pg, pb] = rgb.map(|p| &p[..w]);
+        let LabRowScratch {
+            rowluts,
+            f: [fx, fy, fz, lv],
+            g: [ga, gb, gc, gd],
+            ix,
+        } = scratch;
+        let (fx, fy, fz, lv) = (&mut fx[..w], &mut fy[..w], &mut fz[..w], &mut lv[..w]);
+        let ix = &mut ix[..w];
+        // f_x, f_y, f_z, L* (8-bit scale, clamped to the LUT), its bin and fraction.
+        for x in 0..w {
+            let (r, g, b) = (pr[x], pg[x], pb[x]);
+            let xx = fwd[0] * r + fwd[3] * g + fwd[6] * b;
+            let yy = fwd[1] * r + fwd[4] * g + fwd[7] * b;
+            let zz = fwd[2] * r + fwd[5] * g + fwd[8] * b;
+            fx[x] = lab_f(xx * (1.0 / XN));
+            fy[x] = lab_f(yy);
+            fz[x] = lab_f(zz * (1.0 / ZN));
+            let val = ((116.0 * fy[x] - 16.0) * 2.55).clamp(0.0, 255.0);
+            let i0 = floor_small(val).min((BINS - 2) as f32);
+            ix[x] = small_int(i0);
+            lv[x] = val - i0;
+        }
+        // The vertical blend is the same for the whole row: blend each tile column's two LUTs
+        // once, then each pixel blends two LUTs horizontally.
+        let ya1 = 1.0 - ya;
+        for (tx, rl) in rowluts.iter_mut().enumerate() {
+            let (l1, l2) = (&luts[ty1 * tiles_x + tx], &luts[ty2 * tiles_x + tx]);
+            for b in 0..BINS {
+                rl[b] = l1[b] * ya1 + l2[b] * ya;
+            }
+            rl[BINS] = rl[BINS - 1];
+        }
+        // The look-ups alone (scalar), run by run of the same two tiles.
+        for &(x0, x1, t1, t2) in segs {
+            let (l1, l2) = (&rowluts[t1], &rowluts[t2]);
+            let it = ix[x0..x1]
+                .iter()
+                .zip(&mut ga[x0..x1])
+                .zip(&mut gb[x0..x1])
+                .zip(&mut gc[x0..x1])
+                .zip(&mut gd[x0..x1]);
+            for ((((&i, a0), a1), b0), b1) in it {
+                let i = (i & 0xff) as usize;
+                *a0 = l1[i];
+                *a1 = l1[i + 1];
+                *b0 = l2[i];
+                *b1 = l2[i + 1];
+            }
+        }
+        // The interpolation (vectorised): linear between bins, then between tiles.
+        let (ga, gb, gc, gd, xa) = (&ga[..w], &gb[..w], &gc[..w], &gd[..w], &xa[..w]);
+        for x in 0..w {
+            let f = lv[x];
+            let a = ga[x] + (gb[x] - ga[x]) * f;
+            let b = gc[x] + (gd[x] - gc[x]) * f;
+            lv[x] = a + (b - a) * xa[x];
+        }
+        // Back to RGB with a*, b* kept: f_x and f_z move with f_y.
+        for x in 0..w {
+            let fy_new = (lv[x] * (1.0 / 2.55) + 16.0) * (1.0 / 116.0);
+            let d = fy_new - fy[x];
+            let (xn, yn, zn) = (XN * lab_finv(fx[x] + d), lab_finv(fy_new), ZN * lab_finv(fz[x] + d));
+            c0[x] = m[0] * xn + m[3] * yn + m[6] * zn;
+            c1[x] = m[1] * xn + m[4] * yn + m[7] * zn;
+            c2[x] = m[2] * xn + m[5] * yn + m[8] * zn;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -423,5 +508,19 @@ mod tests {
 
     fn glam_vec(r: f32, g: f32, b: f32) -> glam::Vec3 {
         glam::Vec3::new(r, g, b)
+    }
+
+    /// The same output, bit for bit, on the baseline and the dispatched (AVX2) paths and at
+    /// 1 and 3 threads.
+    #[test]
+    fn clahe_lab_identical_on_every_path() {
+        let (w, h) = (203, 157);
+        let j = crate::synth::natural_texture(w, h, 0.4, 6);
+        let rgb = [j[0].as_slice(), j[1].as_slice(), j[2].as_slice()];
+        let p = ClaheParams::default();
+        let runs = crate::util::on_every_path(|| clahe_lab(rgb, w, h, &p));
+        for r in &runs[1..] {
+            assert!(*r == runs[0]);
+        }
     }
 }

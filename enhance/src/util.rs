@@ -1,4 +1,5 @@
-//! Small shared helpers: RGB plane access, fast transcendental approximations, histograms.
+//! Small shared helpers: RGB plane access, runtime instruction-set dispatch, fast
+//! transcendental approximations, histograms, deterministic sums.
 
 use rayon::prelude::*;
 use turbid_core::Image;
@@ -32,6 +33,41 @@ pub fn rgb_image(w: usize, h: usize, planes: [Vec<f32>; 3]) -> Image {
 /// A one-channel image named `name`.
 pub fn mono_image(w: usize, h: usize, name: &str, plane: Vec<f32>) -> Image {
     Image::from_planes(w, h, vec![(name.into(), plane)]).expect("one plane of w*h samples")
+}
+
+/// Runs `op` compiled for the widest instruction set this CPU offers (AVX2, x86-64-v3, where
+/// present) by `pulp`'s safe runtime dispatch, else as built (SSE2 on x86-64). `op`'s
+/// `with_simd` and everything it calls must be `#[inline(always)]` so that its loops are
+/// vectorised for that set. Results are the same on every path: Rust never fuses a multiply and
+/// an add, and every operation used is exactly rounded.
+#[inline(always)]
+pub fn dispatch<Op: pulp::WithSimd>(op: Op) -> Op::Output {
+    #[cfg(test)]
+    if FORCE_BASELINE.load(std::sync::atomic::Ordering::Relaxed) {
+        return pulp::Simd::vectorize(pulp::Scalar::new(), op);
+    }
+    pulp::Arch::new().dispatch(op)
+}
+
+/// Tests set this to run every [`dispatch`] on the baseline path, to compare it with the
+/// dispatched one.
+#[cfg(test)]
+pub static FORCE_BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// `f` on the baseline path and on the dispatched one, each in a 1-thread and a 3-thread pool:
+/// the four results, which must be equal.
+#[cfg(test)]
+pub fn on_every_path<R: Send>(f: impl Fn() -> R + Sync) -> [R; 4] {
+    use std::sync::atomic::Ordering::Relaxed;
+    let pool = |k| rayon::ThreadPoolBuilder::new().num_threads(k).build().unwrap();
+    let (p1, p3) = (pool(1), pool(3));
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    FORCE_BASELINE.store(true, Relaxed);
+    let a = p1.install(&f);
+    let b = p3.install(&f);
+    FORCE_BASELINE.store(false, Relaxed);
+    [a, b, p1.install(&f), p3.install(&f)]
 }
 
 /// Rows per parallel task for a `w`-wide image: about 64 Ki samples, at least one row.
@@ -214,17 +250,19 @@ pub fn quantiles_and_bin_width(data: &[f32], qs: &[f32], bins: usize) -> (Vec<f3
     (values, (hi - lo) / bins as f32)
 }
 
-/// Mean of a plane in f64 (parallel).
+/// Mean of a plane in f64 (parallel; the same at any thread count).
 pub fn mean(data: &[f32]) -> f64 {
     if data.is_empty() {
         return 0.0;
     }
-    let s: f64 = data.par_chunks(65_536).map(sum_f64).sum();
-    s / data.len() as f64
+    // Per-block sums added in order: the same at any thread count.
+    let parts: Vec<f64> = data.par_chunks(65_536).map(sum_f64).collect();
+    parts.iter().sum::<f64>() / data.len() as f64
 }
 
 /// Sum of a slice: 16 f32 lanes over blocks of 4096 (vectorisable), blocks added in f64, so
 /// the relative error stays about 1e-6 whatever the length.
+#[inline(always)]
 pub fn sum_f64(c: &[f32]) -> f64 {
     let mut total = 0.0f64;
     for block in c.chunks(4096) {

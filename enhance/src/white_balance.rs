@@ -12,9 +12,11 @@
 //! illuminant returned by the harness is e's chromaticity (components summing to 1).
 //!
 //! [`grey_world_u8`] is grey world on 8-bit planes (the `uint8` form OpenCV users time):
-//! exact integer means, outputs min(round(I·g), 255) through a table.
+//! exact integer means, outputs min(round(I·g), 255) through a table of byte pairs.
 
 use rayon::prelude::*;
+
+use crate::util::dispatch;
 
 /// Per-channel gains `ē / e_c` for an illuminant estimate `e`.
 pub fn gains(e: [f64; 3]) -> [f32; 3] {
@@ -23,21 +25,39 @@ pub fn gains(e: [f64; 3]) -> [f32; 3] {
 }
 
 /// The grey-world illuminant: the mean of each channel (one parallel pass over the three
-/// planes; sums in f32 blocks added in f64, relative error about 1e-6).
+/// planes; sums in f32 blocks added in f64, relative error about 1e-6). The blocks' sums are
+/// added in order, so the result does not depend on the thread count.
 pub fn grey_world_illuminant(rgb: [&[f32]; 3]) -> [f64; 3] {
     let n = rgb[0].len();
     if n == 0 {
         return [0.0; 3];
     }
     let chunk = 1 << 16;
-    let s = (0..n.div_ceil(chunk))
+    let parts: Vec<[f64; 3]> = (0..n.div_ceil(chunk))
         .into_par_iter()
         .map(|ci| {
             let r = ci * chunk..((ci + 1) * chunk).min(n);
-            rgb.map(|p| crate::util::sum_f64(&p[r.clone()]))
+            rgb.map(|p| dispatch(PlaneSum(&p[r.clone()])))
         })
-        .reduce(|| [0.0f64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]);
+        .collect();
+    let mut s = [0.0f64; 3];
+    for p in &parts {
+        for c in 0..3 {
+            s[c] += p[c];
+        }
+    }
     s.map(|v| v / n as f64)
+}
+
+/// [`crate::util::sum_f64`] of a slice, for [`dispatch`].
+struct PlaneSum<'a>(&'a [f32]);
+
+impl pulp::WithSimd for PlaneSum<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
+        crate::util::sum_f64(self.0)
+    }
 }
 
 /// Grey-world white balance: the balanced copy of the planes and the illuminant (mean colour).
@@ -52,10 +72,12 @@ pub fn shades_of_grey_illuminant(rgb: [&[f32]; 3], p: f32) -> [f64; 3] {
         return grey_world_illuminant(rgb);
     }
     rgb.map(|pl| {
-        let s: f64 = pl
+        // Per-block sums added in order: the same at any thread count.
+        let parts: Vec<f64> = pl
             .par_chunks(65_536)
             .map(|c| c.iter().map(|&v| (v.max(0.0) as f64).powf(p as f64)).sum::<f64>())
-            .sum();
+            .collect();
+        let s: f64 = parts.iter().sum();
         (s / pl.len().max(1) as f64).powf(1.0 / p as f64)
     })
 }
@@ -88,27 +110,44 @@ pub fn apply_gains(rgb: [&[f32]; 3], g: [f32; 3]) -> [Vec<f32>; 3] {
 
 /// Grey-world white balance of 8-bit planes (the form OpenCV users time on `uint8` images):
 /// the illuminant e_c is the exact mean of each channel (integer sums), the gains are
-/// [`gains`]`(e)` and each output is min(round(I_c · g_c), 255), through a 256-entry table per
-/// channel. One read pass over the planes for the means, one read and one write pass for the
-/// output. Returns the balanced planes and the illuminant (mean colour, in 8-bit units).
+/// [`gains`]`(e)` and each output is min(round(I_c · g_c), 255) (`f32` product, halves away
+/// from zero), looked up two samples at a time in a 2¹⁶-entry table per channel (built from
+/// the 256-entry one). One read pass over the planes for the means, one read and one write
+/// pass for the output. Returns the balanced planes and the illuminant (mean colour,
+/// in 8-bit units).
 pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
     let n = rgb[0].len();
     assert!(rgb.iter().all(|p| p.len() == n), "planes of one size");
     if n == 0 {
         return (Default::default(), [0.0; 3]);
     }
-    // Blocks of 2¹⁶ samples: each sum is below 2²⁴ · 255 < 2³².
-    let e = rgb.map(|p| {
-        let s: u64 = p
-            .par_chunks(1 << 16)
-            .map(|c| c.iter().map(|&v| v as u32).sum::<u32>() as u64)
-            .sum();
-        s as f64 / n as f64
-    });
-    let g = gains(e);
-    let luts: [[u8; 256]; 3] = g.map(|gc| std::array::from_fn(|v| (v as f32 * gc).round().min(255.0) as u8));
-    let mut out = [vec![0u8; n], vec![0u8; n], vec![0u8; n]];
     let chunk = 1 << 16;
+    // Blocks of 2¹⁶ samples: each sum is below 2¹⁶ · 255 < 2³² (exact in any order).
+    let sums = (0..n.div_ceil(chunk))
+        .into_par_iter()
+        .map(|ci| {
+            let r = ci * chunk..((ci + 1) * chunk).min(n);
+            rgb.map(|p| dispatch(ByteSum(&p[r.clone()])) as u64)
+        })
+        .reduce(|| [0u64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]);
+    let e = sums.map(|s| s as f64 / n as f64);
+    let g = gains(e);
+    // The output of every byte, then of every pair of bytes (little-endian u16 in, u16 out), so
+    // the scalar look-up loop handles two samples a look-up.
+    let luts: [[u8; 256]; 3] = g.map(|gc| std::array::from_fn(|v| (v as f32 * gc).round().min(255.0) as u8));
+    let pairs: Vec<Vec<u16>> = luts
+        .par_iter()
+        .map(|l| {
+            let lo: Vec<u16> = l.iter().map(|&v| v as u16).collect();
+            let mut t = Vec::with_capacity(1 << 16);
+            for &hi in l {
+                let h = (hi as u16) << 8;
+                t.extend(lo.iter().map(|&v| v | h));
+            }
+            t
+        })
+        .collect();
+    let mut out = [vec![0u8; n], vec![0u8; n], vec![0u8; n]];
     let [o0, o1, o2] = &mut out;
     o0.par_chunks_mut(chunk)
         .zip(o1.par_chunks_mut(chunk))
@@ -117,22 +156,64 @@ pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
         .for_each(|(ci, ((c0, c1), c2))| {
             let base = ci * chunk;
             for (c, o) in [c0, c1, c2].into_iter().enumerate() {
-                let lut = &luts[c];
-                let len = o.len();
-                for (d, &v) in o.iter_mut().zip(&rgb[c][base..base + len]) {
-                    *d = lut[v as usize];
+                let (pair, lut) = (&pairs[c][..], &luts[c]);
+                let src = &rgb[c][base..base + o.len()];
+                let mut di = o.chunks_exact_mut(2);
+                let mut si = src.chunks_exact(2);
+                for (d, s) in (&mut di).zip(&mut si) {
+                    let v = pair[u16::from_le_bytes([s[0], s[1]]) as usize].to_le_bytes();
+                    d[0] = v[0];
+                    d[1] = v[1];
+                }
+                for (d, &s) in di.into_remainder().iter_mut().zip(si.remainder()) {
+                    *d = lut[s as usize];
                 }
             }
         });
     (out, e)
 }
 
-/// Applies gains in place.
+/// Σ of bytes (below 2³² for the block sizes used), for [`dispatch`].
+struct ByteSum<'a>(&'a [u8]);
+
+impl pulp::WithSimd for ByteSum<'_> {
+    type Output = u32;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> u32 {
+        self.0.iter().map(|&v| v as u32).sum()
+    }
+}
+
+/// Applies gains in place (one parallel pass over the three planes together).
 pub fn apply_gains_in_place(rgb: [&mut [f32]; 3], g: [f32; 3]) {
-    for (c, pl) in rgb.into_iter().enumerate() {
-        let k = g[c];
-        pl.par_chunks_mut(65_536)
-            .for_each(|ch| ch.iter_mut().for_each(|v| *v *= k));
+    let [r, gr, b] = rgb;
+    let chunk = 1 << 15;
+    r.par_chunks_mut(chunk)
+        .zip(gr.par_chunks_mut(chunk))
+        .zip(b.par_chunks_mut(chunk))
+        .for_each(|((c0, c1), c2)| {
+            dispatch(ScaleInPlace {
+                planes: [c0, c1, c2],
+                gains: g,
+            })
+        });
+}
+
+/// planes_c ← planes_c · gains_c, for [`dispatch`].
+struct ScaleInPlace<'a> {
+    planes: [&'a mut [f32]; 3],
+    gains: [f32; 3],
+}
+
+impl pulp::WithSimd for ScaleInPlace<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        for (pl, k) in self.planes.into_iter().zip(self.gains) {
+            for v in pl.iter_mut() {
+                *v *= k;
+            }
+        }
     }
 }
 
@@ -186,7 +267,8 @@ mod tests {
     /// level (the f32 means carry ~1e-6 relative rounding, which can move a half).
     #[test]
     fn grey_world_u8_neutralises_a_cast_and_matches_its_definition() {
-        let (w, h) = (300, 201);
+        // An odd number of samples: the last one goes through the single-byte table.
+        let (w, h) = (301, 201);
         let j = natural_texture(w, h, 0.4, 2);
         let cast = [0.35f32, 0.7, 0.9];
         let img: Vec<Vec<u8>> = (0..3)
@@ -241,5 +323,33 @@ mod tests {
         assert!(e6 > 0.5 && e6 < e_inf && (e_inf - 1.0).abs() < 1e-9);
         // (∫ x^6)^(1/6) = 7^(-1/6).
         assert!((e6 - 7f64.powf(-1.0 / 6.0)).abs() < 2e-3, "{e6}");
+    }
+
+    /// Grey world (f32 out of place and in place, u8) gives the same bits on the baseline and
+    /// the dispatched paths and at 1 and 3 threads, on planes of several blocks.
+    #[test]
+    fn grey_world_identical_on_every_path() {
+        let (w, h) = (401, 333);
+        let j = natural_texture(w, h, 0.4, 7);
+        let rgb = [j[0].as_slice(), j[1].as_slice(), j[2].as_slice()];
+        let runs = crate::util::on_every_path(|| {
+            let (o, e) = grey_world(rgb);
+            let mut p = [j[0].clone(), j[1].clone(), j[2].clone()];
+            let [a, b, c] = &mut p;
+            let e2 = grey_world_in_place([a, b, c]);
+            (o, e, p, e2)
+        });
+        for r in &runs[1..] {
+            assert!(*r == runs[0]);
+        }
+        assert!(runs[0].0 == runs[0].2 && runs[0].1 == runs[0].3);
+        let b: Vec<Vec<u8>> = j
+            .iter()
+            .map(|p| p.iter().map(|&v| (v * 300.0).min(255.0) as u8).collect())
+            .collect();
+        let runs = crate::util::on_every_path(|| grey_world_u8([&b[0], &b[1], &b[2]]));
+        for r in &runs[1..] {
+            assert!(*r == runs[0]);
+        }
     }
 }
