@@ -299,10 +299,9 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
         .enumerate()
         .for_each_init(
             || LabRowScratch {
-                // Each LUT with its last entry repeated, so bin i + 1 needs no check.
-                rowluts: vec![[0.0f32; BINS + 1]; p.tiles_x],
+                rowluts: vec![[[0.0f32; 2]; BINS]; p.tiles_x],
                 f: [(); 4].map(|_| vec![0.0f32; w]),
-                g: [(); 4].map(|_| vec![0.0f32; w]),
+                g: [(); 2].map(|_| vec![[0.0f32; 2]; w]),
                 ix: vec![0u32; w],
             },
             |scratch, (y, ((c0, c1), c2))| {
@@ -349,11 +348,13 @@ impl pulp::WithSimd for BinRow<'_> {
 
 /// Per-task scratch rows of [`LabRow`].
 struct LabRowScratch {
-    rowluts: Vec<[f32; BINS + 1]>,
+    /// The row's LUT of each tile column, entry i holding bins i and i + 1 (the last bin
+    /// repeated), so one 8-byte load fetches both.
+    rowluts: Vec<[[f32; 2]; BINS]>,
     /// f_x, f_y, f_z and L* (then its fraction between bins, then the new L*).
     f: [Vec<f32>; 4],
-    /// The four LUT entries of each pixel.
-    g: [Vec<f32>; 4],
+    /// The two LUT entry pairs of each pixel (tile 1, tile 2).
+    g: [Vec<[f32; 2]>; 2],
     /// The bin of each pixel.
     ix: Vec<u32>,
 }
@@ -395,7 +396,7 @@ impl pulp::WithSimd for LabRow<'_> {
         let LabRowScratch {
             rowluts,
             f: [fx, fy, fz, lv],
-            g: [ga, gb, gc, gd],
+            g: [ga, gb],
             ix,
         } = scratch;
         let (fx, fy, fz, lv) = (&mut fx[..w], &mut fy[..w], &mut fz[..w], &mut lv[..w]);
@@ -419,34 +420,31 @@ impl pulp::WithSimd for LabRow<'_> {
         let ya1 = 1.0 - ya;
         for (tx, rl) in rowluts.iter_mut().enumerate() {
             let (l1, l2) = (&luts[ty1 * tiles_x + tx], &luts[ty2 * tiles_x + tx]);
+            let mut blend = [0.0f32; BINS + 1];
             for b in 0..BINS {
-                rl[b] = l1[b] * ya1 + l2[b] * ya;
+                blend[b] = l1[b] * ya1 + l2[b] * ya;
             }
-            rl[BINS] = rl[BINS - 1];
+            blend[BINS] = blend[BINS - 1];
+            for b in 0..BINS {
+                rl[b] = [blend[b], blend[b + 1]];
+            }
         }
         // The look-ups alone (scalar), run by run of the same two tiles.
         for &(x0, x1, t1, t2) in segs {
             let (l1, l2) = (&rowluts[t1], &rowluts[t2]);
-            let it = ix[x0..x1]
-                .iter()
-                .zip(&mut ga[x0..x1])
-                .zip(&mut gb[x0..x1])
-                .zip(&mut gc[x0..x1])
-                .zip(&mut gd[x0..x1]);
-            for ((((&i, a0), a1), b0), b1) in it {
+            let it = ix[x0..x1].iter().zip(&mut ga[x0..x1]).zip(&mut gb[x0..x1]);
+            for ((&i, a), b) in it {
                 let i = (i & 0xff) as usize;
-                *a0 = l1[i];
-                *a1 = l1[i + 1];
-                *b0 = l2[i];
-                *b1 = l2[i + 1];
+                *a = l1[i];
+                *b = l2[i];
             }
         }
         // The interpolation (vectorised): linear between bins, then between tiles.
-        let (ga, gb, gc, gd, xa) = (&ga[..w], &gb[..w], &gc[..w], &gd[..w], &xa[..w]);
+        let (ga, gb, xa) = (&ga[..w], &gb[..w], &xa[..w]);
         for x in 0..w {
             let f = lv[x];
-            let a = ga[x] + (gb[x] - ga[x]) * f;
-            let b = gc[x] + (gd[x] - gc[x]) * f;
+            let a = ga[x][0] + (ga[x][1] - ga[x][0]) * f;
+            let b = gb[x][0] + (gb[x][1] - gb[x][0]) * f;
             lv[x] = a + (b - a) * xa[x];
         }
         // Back to RGB with a*, b* kept: f_x and f_z move with f_y.
