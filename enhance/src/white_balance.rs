@@ -158,12 +158,14 @@ pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
             for (c, o) in [c0, c1, c2].into_iter().enumerate() {
                 let (pair, lut) = (&pairs[c][..], &luts[c]);
                 let src = &rgb[c][base..base + o.len()];
-                let mut di = o.chunks_exact_mut(2);
-                let mut si = src.chunks_exact(2);
+                // Four samples a step: one 4-byte load, two pair look-ups, one 4-byte store.
+                let mut di = o.chunks_exact_mut(4);
+                let mut si = src.chunks_exact(4);
                 for (d, s) in (&mut di).zip(&mut si) {
-                    let v = pair[u16::from_le_bytes([s[0], s[1]]) as usize].to_le_bytes();
-                    d[0] = v[0];
-                    d[1] = v[1];
+                    let v = u32::from_le_bytes([s[0], s[1], s[2], s[3]]);
+                    let lo = pair[(v & 0xffff) as usize] as u32;
+                    let hi = pair[(v >> 16) as usize] as u32;
+                    d.copy_from_slice(&(lo | hi << 16).to_le_bytes());
                 }
                 for (d, &s) in di.into_remainder().iter_mut().zip(si.remainder()) {
                     *d = lut[s as usize];
