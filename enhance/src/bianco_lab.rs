@@ -22,9 +22,9 @@
 //! within 7·10⁻⁸ of the exact one), and the output uses a division-free inverse cube root
 //! (relative error < 10⁻⁶). This is the same function as the explicit conversion, not an
 //! approximation of it; the percentiles are those of a histogram with bins at most 0.0052 wide
-//! in ln Y. Both passes are straight-line loops run under [`crate::util::dispatch`] (AVX2 where
-//! the CPU has it, the same bits on every path); the first pass's per-chunk sums are added in
-//! chunk order, so the result is the same at any thread count.
+//! in ln Y. Both passes are straight-line loops run under [`crate::util::dispatch`] (AVX-512 or
+//! AVX2 where the CPU has it, the same bits on every path); the first pass's per-chunk sums are
+//! added in chunk order, so the result is the same at any thread count.
 
 use rayon::prelude::*;
 
@@ -424,8 +424,8 @@ mod tests {
         assert!(max_rel < 1e-4, "{max_rel}");
     }
 
-    /// The same output, bit for bit, on the baseline and the dispatched (AVX2) paths and at
-    /// 1 and 3 threads, on an image of several chunks; and the mean α, β (from the first
+    /// The same output, bit for bit, on the baseline and the dispatched (AVX-512 or AVX2) paths
+    /// and at 1 and 3 threads, on an image of several chunks; and the mean α, β (from the first
     /// pass's log sums without logarithms) within 1e-6 of f64 logarithms of the same LMS.
     #[test]
     fn identical_on_every_path_and_log_means_exact() {

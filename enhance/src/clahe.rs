@@ -262,8 +262,8 @@ fn lab_finv(f: f32) -> f32 {
 /// ([`crate::util::floor_small`], [`crate::util::round_nonneg`]) rather than `f32::round`
 /// (a library call on x86-64 without SSE4.1) and saturating `as` conversions, which keep those
 /// loops from vectorising; the results are the same. Both passes run row by row under
-/// [`crate::util::dispatch`] (AVX2 where the CPU has it; the same bits on every path and at any
-/// thread count).
+/// [`crate::util::dispatch`] (AVX-512 or AVX2 where the CPU has it; the same bits on every path
+/// and at any thread count).
 pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<f32>; 3] {
     let n = w * h;
     let fwd = turbid_core::color::LINEAR_SRGB_TO_XYZ.to_cols_array();
@@ -508,8 +508,8 @@ mod tests {
         glam::Vec3::new(r, g, b)
     }
 
-    /// The same output, bit for bit, on the baseline and the dispatched (AVX2) paths and at
-    /// 1 and 3 threads.
+    /// The same output, bit for bit, on the baseline and the dispatched (AVX-512 or AVX2) paths
+    /// and at 1 and 3 threads.
     #[test]
     fn clahe_lab_identical_on_every_path() {
         let (w, h) = (203, 157);

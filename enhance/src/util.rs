@@ -35,8 +35,9 @@ pub fn mono_image(w: usize, h: usize, name: &str, plane: Vec<f32>) -> Image {
     Image::from_planes(w, h, vec![(name.into(), plane)]).expect("one plane of w*h samples")
 }
 
-/// Runs `op` compiled for the widest instruction set this CPU offers (AVX2, x86-64-v3, where
-/// present) by `pulp`'s safe runtime dispatch, else as built (SSE2 on x86-64). `op`'s
+/// Runs `op` compiled for the widest instruction set this CPU offers (AVX-512, x86-64-v4, or
+/// AVX2, x86-64-v3, where present) by `pulp`'s safe runtime dispatch, else as built (SSE2 on
+/// x86-64). `op`'s
 /// `with_simd` and everything it calls must be `#[inline(always)]` so that its loops are
 /// vectorised for that set. Results are the same on every path: Rust never fuses a multiply and
 /// an add, and every operation used is exactly rounded.
