@@ -186,36 +186,12 @@ impl pulp::WithSimd for ByteSum<'_> {
     }
 }
 
-/// Applies gains in place (one parallel pass over the three planes together).
+/// Applies gains in place (one parallel pass over each plane).
 pub fn apply_gains_in_place(rgb: [&mut [f32]; 3], g: [f32; 3]) {
-    let [r, gr, b] = rgb;
-    let chunk = 1 << 15;
-    r.par_chunks_mut(chunk)
-        .zip(gr.par_chunks_mut(chunk))
-        .zip(b.par_chunks_mut(chunk))
-        .for_each(|((c0, c1), c2)| {
-            dispatch(ScaleInPlace {
-                planes: [c0, c1, c2],
-                gains: g,
-            })
-        });
-}
-
-/// planes_c ← planes_c · gains_c, for [`dispatch`].
-struct ScaleInPlace<'a> {
-    planes: [&'a mut [f32]; 3],
-    gains: [f32; 3],
-}
-
-impl pulp::WithSimd for ScaleInPlace<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        for (pl, k) in self.planes.into_iter().zip(self.gains) {
-            for v in pl.iter_mut() {
-                *v *= k;
-            }
-        }
+    for (c, pl) in rgb.into_iter().enumerate() {
+        let k = g[c];
+        pl.par_chunks_mut(65_536)
+            .for_each(|ch| ch.iter_mut().for_each(|v| *v *= k));
     }
 }
 
