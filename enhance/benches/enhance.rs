@@ -11,7 +11,12 @@
 //! call (`valgrind --tool=callgrind` on `examples/timing.rs =NAME`, TIMING_K=1 minus TIMING_K=0,
 //! halved;
 //! glibc's `rep stos` memset counts one instruction a byte there): DCP 191 → 125, Bianco
-//! 73.5 → 72.2, grey world 17.1 → 8.5 (in place 5.1; u8 18.5), CLAHE-Lab 191 → 132.
+//! 73.5 → 72.2 → 38.6, grey world 17.1 → 8.5 → 7.4 (in place 5.1 → 4.0; u8 18.5 → 14.6),
+//! CLAHE-Lab 191 → 132 → 66.4. The last figures are of the loops under `util::dispatch` on
+//! its AVX2 path (valgrind hides AVX-512; the machine runs the AVX-512 one). Per-call CPU time
+//! on one thread (`RAYON_NUM_THREADS=1`, `examples/timing.rs`, a loaded machine, before → after
+//! the dispatch): bianco 12.5 → 6.5 ms, clahe_lab 32 → 15.3, grey_world_u8 2.23 → 1.56,
+//! grey_world_in_place 1.8 (memory-bound, unchanged).
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would
