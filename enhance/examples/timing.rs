@@ -50,8 +50,9 @@ fn time<T>(name: &str, filter: &str, k: usize, mut f: impl FnMut() -> T) {
     let (c1, p1) = usage();
     walls.sort_by(f64::total_cmp);
     println!(
-        "{name:<24} wall median {:7.2} ms   cpu {:7.2} ms/call   faults {:6}/call",
+        "{name:<24} wall median {:7.2} ms   min {:7.2} ms   cpu {:7.2} ms/call   faults {:6}/call",
         walls[walls.len() / 2],
+        walls[0],
         (c1 - c0) * 1e3 / k as f64,
         (p1 - p0) / k as u64
     );

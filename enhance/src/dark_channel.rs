@@ -42,7 +42,7 @@
 use rayon::prelude::*;
 
 use crate::guided_filter::{FastCoefficients, guided_filter_color_with, guided_filter_gray_with};
-use crate::min_filter::min_filter_into;
+use crate::min_filter::{RowFill, min_filter_into};
 use crate::util::luminance;
 
 /// Which channels the prior takes its minimum over.
@@ -134,13 +134,12 @@ pub fn dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: P
 }
 
 fn scaled_dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: Prior, inv: [f32; 3]) -> Vec<f32> {
-    let mut tmp = vec![0.0f32; w * h];
     let mut out = vec![0.0f32; w * h];
-    scaled_dark_channel_into(rgb, w, h, patch, prior, inv, &mut tmp, &mut out, |_, _| ());
+    scaled_dark_channel_into(rgb, w, h, patch, prior, inv, &mut out, |_, _| ());
     out
 }
 
-/// The scaled dark channel into `out` with `tmp` as scratch; `post(y, row)` sees (and may
+/// The scaled dark channel into `out`; `post(y, row)` sees (and may
 /// change) each finished row and its results per row are returned (see
 /// [`min_filter_into`]).
 #[allow(clippy::too_many_arguments)]
@@ -151,7 +150,6 @@ fn scaled_dark_channel_into<P, T>(
     patch: usize,
     prior: Prior,
     inv: [f32; 3],
-    tmp: &mut [f32],
     out: &mut [f32],
     post: P,
 ) -> Vec<T>
@@ -160,7 +158,21 @@ where
     T: Send + Default + Clone,
 {
     let r = patch / 2;
-    let fill = |y: usize, row: &mut [f32]| {
+    min_filter_into(w, h, r, PriorRows { rgb, w, prior, inv }, out, post)
+}
+
+/// The per-pixel minimum the prior takes, channels scaled by `inv`, row by row.
+struct PriorRows<'a> {
+    rgb: [&'a [f32]; 3],
+    w: usize,
+    prior: Prior,
+    inv: [f32; 3],
+}
+
+impl RowFill for PriorRows<'_> {
+    #[inline(always)]
+    fn fill_row(&self, y: usize, row: &mut [f32]) {
+        let (rgb, w, prior, inv) = (self.rgb, self.w, self.prior, self.inv);
         let s = y * w..(y + 1) * w;
         let (pr, pg, pb) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
         let row = &mut row[..w];
@@ -182,8 +194,7 @@ where
                 }
             }
         }
-    };
-    min_filter_into(w, h, r, fill, tmp, out, post)
+    }
 }
 
 /// Width of the blocks of a row whose maxima [`veiling_light_blocks`] takes.
@@ -415,7 +426,7 @@ pub fn dehaze(
     // minimum filters until then.
     let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
     let mut dark = vec![0.0f32; n];
-    let maxima = scaled_dark_channel_into(rgb, w, h, p.patch, prior, [1.0; 3], &mut out[0], &mut dark, |_, row| {
+    let maxima = scaled_dark_channel_into(rgb, w, h, p.patch, prior, [1.0; 3], &mut dark, |_, row| {
         row_block_maxima(row)
     });
     let a = veiling.unwrap_or_else(|| veiling_light_blocks(rgb, &dark, w, &maxima.concat(), p.top));
@@ -427,7 +438,7 @@ pub fn dehaze(
     let omega = p.omega;
     let mut raw = vec![0.0f32; n];
     // t̃ = 1 − ω·dark(I/A), formed as each row of the minimum comes out.
-    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, &mut out[0], &mut raw, |_, row| {
+    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, &mut raw, |_, row| {
         for d in row.iter_mut() {
             *d = 1.0 - omega * *d;
         }

@@ -3,7 +3,7 @@
 //! rectangular and octagonal kernels", Pattern Recognition Letters 13, 1992; J. Gil and M. Werman,
 //! "Computing 2-D min, median, and max filters", IEEE TPAMI 15, 1993).
 //!
-//! Separable: a horizontal then a vertical 1-D pass. In 1-D the signal is cut into blocks of
+//! Separable: a vertical and a horizontal 1-D pass. In 1-D the signal is cut into blocks of
 //! k = 2r+1 samples; within each block a prefix minimum `g` and a suffix minimum `h` are kept, and
 //! the minimum over any window of k samples, which straddles at most two blocks, is
 //! `min(h[start], g[end])`: three comparisons per sample whatever r is.
@@ -11,17 +11,20 @@
 //! The window is clipped at the image borders (samples outside count as +∞), which is what
 //! He et al.'s dark channel and MATLAB's `imerode` on a padded image compute.
 //!
-//! Work per pixel: the horizontal pass runs the prefix and suffix recurrences of four blocks at
-//! once (eight independent min chains, so the loop is bound by throughput, not by the latency
-//! of one chain) on a row that the caller's `fill` writes straight into the padded buffer (so a
-//! per-pixel minimum over channels costs no plane of its own); the vertical pass works on whole
-//! rows as vectors. Both are split over threads by bands of rows. Minima are exact, so the
-//! result is the same bit for bit whatever the banding or the thread count.
+//! How it runs: the vertical pass comes first, on the rows the caller's `fill` writes (so a
+//! per-pixel minimum over channels costs no plane of its own), by van Herk's recurrences on
+//! whole rows as vectors; each row it produces goes straight through the horizontal pass into
+//! the output, so no intermediate plane is written. Bands of whole blocks of 2r+1 rows run in
+//! parallel, each keeping two blocks of filled rows in cache. The horizontal pass uses van
+//! Herk's recurrences for windows wider than 32 samples; up to 32 (He et al.'s 15, for
+//! instance) it takes the window minimum by doubling, m_2s(x) = min(m_s(x), m_s(x + s)), and
+//! two overlapping spans of the largest power of two ≤ 2r+1: ⌊log₂(2r+1)⌋ + 1 ≤ 5 minima a
+//! sample on contiguous samples, which vectorise, against van Herk's three scalar ones (so the
+//! work per pixel stays bounded whatever r). The loops are compiled for AVX2 as well as the
+//! portable baseline and chosen at run time ([`pulp`]). Minima are exact, so the result is the
+//! same bit for bit whatever the banding, the thread count or the instruction set.
 
 use rayon::prelude::*;
-
-/// Rows per task of the horizontal pass.
-const ROWS_PER_TASK: usize = 8;
 
 /// The minimum of `src` over the (2r+1)² window around each pixel, clipped at the borders.
 pub fn min_filter(src: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
@@ -35,106 +38,70 @@ pub fn min_filter_with<F>(w: usize, h: usize, r: usize, fill: F) -> Vec<f32>
 where
     F: Fn(usize, &mut [f32]) + Sync,
 {
-    let mut tmp = vec![0.0f32; w * h];
     let mut out = vec![0.0f32; w * h];
-    min_filter_into(w, h, r, fill, &mut tmp, &mut out, |_, _| ());
+    min_filter_into(w, h, r, fill, &mut out, |_, _| ());
     out
 }
 
-/// [`min_filter_with`] into `out` (`w` × `h`), with `tmp` (`w` × `h`, overwritten) as the
-/// scratch plane of the horizontal pass. Each finished output row goes through `post(y, row)`,
-/// which may change it in place (the vertical pass no longer reads it); what `post` returns for
-/// each row is returned (so, for instance, row maxima cost no pass of their own).
-pub fn min_filter_into<F, P, T>(
-    w: usize,
-    h: usize,
-    r: usize,
-    fill: F,
-    tmp: &mut [f32],
-    out: &mut [f32],
-    post: P,
-) -> Vec<T>
+/// What writes row `y` of the plane a min filter takes ([`min_filter_into`]): any
+/// `Fn(usize, &mut [f32])`, or a type whose method is always inlined into the filter's loops
+/// (and so compiled for the instruction set they are dispatched to).
+pub trait RowFill: Sync {
+    /// Writes row `y` (`row.len()` samples).
+    fn fill_row(&self, y: usize, row: &mut [f32]);
+}
+
+impl<F: Fn(usize, &mut [f32]) + Sync> RowFill for F {
+    #[inline(always)]
+    fn fill_row(&self, y: usize, row: &mut [f32]) {
+        self(y, row)
+    }
+}
+
+/// [`min_filter_with`] into `out` (`w` × `h`). Each finished output row goes through
+/// `post(y, row)`, which may change it in place (nothing reads it again); what `post` returns
+/// for each row is returned (so, for instance, row maxima cost no pass of their own).
+///
+/// The vertical pass runs first, on the rows `fill` writes, and each of its rows goes straight
+/// through the horizontal pass into `out`: no intermediate plane. Bands of whole blocks of
+/// 2r+1 output rows run in parallel; each keeps two blocks of filled rows (the block whose
+/// suffix minima it takes and the next, whose prefix minima it runs), about 2·(2r+1)·w
+/// samples, so the working set stays in cache.
+pub fn min_filter_into<F, P, T>(w: usize, h: usize, r: usize, fill: F, out: &mut [f32], post: P) -> Vec<T>
 where
-    F: Fn(usize, &mut [f32]) + Sync,
+    F: RowFill,
     P: Fn(usize, &mut [f32]) -> T + Sync,
     T: Send + Default + Clone,
 {
-    assert!(tmp.len() == w * h && out.len() == w * h, "plane sizes");
+    assert!(out.len() == w * h, "plane size");
     let mut per_row = vec![T::default(); h];
     if w == 0 || h == 0 {
         return per_row;
     }
     let k = 2 * r + 1;
-    // Padded row: r samples of +∞, the row, +∞ up to whole blocks covering [0, w + k − 1).
-    let len = (w + k - 1).div_ceil(k).div_ceil(4) * 4 * k;
-    tmp.par_chunks_mut(ROWS_PER_TASK * w).enumerate().for_each_init(
-        || (vec![f32::INFINITY; len], vec![0.0f32; len], vec![0.0f32; len]),
-        |(ext, g, hs), (ti, rows)| {
-            for (j, o) in rows.chunks_exact_mut(w).enumerate() {
-                fill(ti * ROWS_PER_TASK + j, &mut ext[r..r + w]);
-                vhgw_row(ext, g, hs, k);
-                for ((ov, &a), &b) in o.iter_mut().zip(&hs[..w]).zip(&g[k - 1..k - 1 + w]) {
-                    *ov = min_nn(a, b);
-                }
-            }
-        },
-    );
-    // Vertical pass on whole rows.
-    let inf = vec![f32::INFINITY; w];
-    let tmp = &*tmp;
-    // Padded row q (the input row q − r, +∞ outside).
-    let frow = |q: usize| -> &[f32] {
-        if q >= r && q < r + h {
-            &tmp[(q - r) * w..(q - r + 1) * w]
-        } else {
-            &inf
-        }
-    };
+    // Padded row q of the vertical pass is input row q − r (+∞ outside); output row y is the
+    // minimum of padded rows y..y + k, which straddle block ⌊y/k⌋ and the next. NaN samples
+    // are replaced by +∞ where a running minimum starts (so `min_nn` skips them, as
+    // `f32::min` does).
     let threads = rayon::current_num_threads().max(1);
-    let band = h.div_ceil(threads * 2).max(k).min(h);
+    let band = h.div_ceil(k).div_ceil(threads * 2).max(1) * k;
+    let arch = pulp::Arch::new();
     out.par_chunks_mut(band * w)
         .zip(per_row.par_chunks_mut(band))
         .enumerate()
         .for_each(|(bi, (ob, pv))| {
-            let y0 = bi * band;
-            let y1 = y0 + ob.len() / w;
-            let mut hbuf = vec![0.0f32; k * w];
-            let mut gcur = vec![0.0f32; w];
-            for b in y0 / k..=(y1 - 1) / k {
-                let base = b * k;
-                // Suffix minima of block b.
-                hbuf[(k - 1) * w..].copy_from_slice(frow(base + k - 1));
-                for o in (0..k - 1).rev() {
-                    let (lo, hi) = hbuf.split_at_mut((o + 1) * w);
-                    let f = frow(base + o);
-                    for ((d, &a), &c) in lo[o * w..].iter_mut().zip(f).zip(&hi[..w]) {
-                        *d = min_nn(a, c);
-                    }
-                }
-                for o in 0..k {
-                    let y = base + o;
-                    if o == 1 {
-                        gcur.copy_from_slice(frow(base + k));
-                    } else if o > 1 {
-                        for (gv, &f) in gcur.iter_mut().zip(frow(base + k + o - 1)) {
-                            *gv = min_nn(*gv, f);
-                        }
-                    }
-                    if y < y0 || y >= y1 {
-                        continue;
-                    }
-                    let dst = &mut ob[(y - y0) * w..(y - y0 + 1) * w];
-                    let hrow = &hbuf[o * w..(o + 1) * w];
-                    if o == 0 {
-                        dst.copy_from_slice(hrow);
-                    } else {
-                        for ((d, &a), &c) in dst.iter_mut().zip(hrow).zip(&gcur) {
-                            *d = min_nn(a, c);
-                        }
-                    }
-                    pv[y - y0] = post(y, dst);
-                }
-            }
+            // Compiled for the best instruction set the CPU has (AVX2 where present), chosen at
+            // run time; minima are exact, so every choice gives the same result.
+            arch.dispatch(MinFilterBand {
+                w,
+                h,
+                r,
+                y0: bi * band,
+                fill: &fill,
+                post: &post,
+                out: ob,
+                per_row: pv,
+            });
         });
     per_row
 }
@@ -145,6 +112,203 @@ where
 #[inline(always)]
 fn min_nn(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
+}
+
+/// One band of output rows of [`min_filter_into`], from row `y0` (a multiple of 2r+1), as a
+/// task [`pulp::Arch::dispatch`] compiles once per instruction set (the loops are inlined into
+/// each copy).
+struct MinFilterBand<'a, F, P, T> {
+    w: usize,
+    h: usize,
+    r: usize,
+    y0: usize,
+    fill: &'a F,
+    post: &'a P,
+    out: &'a mut [f32],
+    per_row: &'a mut [T],
+}
+
+impl<F, P, T> pulp::WithSimd for MinFilterBand<'_, F, P, T>
+where
+    F: RowFill,
+    P: Fn(usize, &mut [f32]) -> T,
+{
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let MinFilterBand {
+            w,
+            h,
+            r,
+            y0,
+            fill,
+            post,
+            out: ob,
+            per_row: pv,
+        } = self;
+        let k = 2 * r + 1;
+        let y1 = y0 + ob.len() / w;
+        let mut cur = vec![0.0f32; k * w];
+        let mut nxt = vec![0.0f32; k * w];
+        let mut gcur = vec![0.0f32; w];
+        let mut row = HorizontalPass::new(w, r);
+        let b0 = y0 / k;
+        for (o, c) in cur.chunks_exact_mut(w).enumerate() {
+            load_padded_row(fill, h, r, b0 * k + o, c, o == k - 1);
+        }
+        for b in b0..=(y1 - 1) / k {
+            // Suffix minima of block b, in place.
+            for o in (0..k - 1).rev() {
+                let (lo, hi) = cur.split_at_mut((o + 1) * w);
+                // The row itself (which may hold NaN) first, the running minimum second.
+                for (d, &c) in lo[o * w..].iter_mut().zip(&hi[..w]) {
+                    *d = min_nn(*d, c);
+                }
+            }
+            for o in 0..k {
+                let y = b * k + o;
+                if y >= y1 {
+                    break;
+                }
+                let v = row.input();
+                if o == 0 {
+                    v.copy_from_slice(&cur[..w]);
+                } else {
+                    // Prefix minima of block b + 1, one row further each output row.
+                    let nrow = &mut nxt[(o - 1) * w..o * w];
+                    load_padded_row(fill, h, r, (b + 1) * k + o - 1, nrow, o == 1);
+                    if o == 1 {
+                        gcur.copy_from_slice(nrow);
+                    } else {
+                        min_into(&mut gcur, nrow);
+                    }
+                    for ((d, &a), &c) in v.iter_mut().zip(&cur[o * w..(o + 1) * w]).zip(&gcur) {
+                        *d = min_nn(a, c);
+                    }
+                }
+                let dst = &mut ob[(y - y0) * w..(y - y0 + 1) * w];
+                row.run(dst);
+                pv[y - y0] = post(y, dst);
+            }
+            if (b + 1) * k < y1 {
+                // Block b + 1 is the next block's: complete it and take it as current.
+                load_padded_row(fill, h, r, (b + 1) * k + k - 1, &mut nxt[(k - 1) * w..], true);
+                std::mem::swap(&mut cur, &mut nxt);
+            }
+        }
+    }
+}
+
+/// Padded row q of the vertical pass: input row q − r from `fill` (+∞ outside the image), its
+/// NaN samples replaced by +∞ if a running minimum starts from it (`start`), so that
+/// [`min_nn`] skips them as `f32::min` does.
+#[inline(always)]
+fn load_padded_row<F: RowFill>(fill: &F, h: usize, r: usize, q: usize, row: &mut [f32], start: bool) {
+    if q >= r && q - r < h {
+        fill.fill_row(q - r, row);
+        if start {
+            for v in row.iter_mut() {
+                if v.is_nan() {
+                    *v = f32::INFINITY;
+                }
+            }
+        }
+    } else {
+        row.fill(f32::INFINITY);
+    }
+}
+
+/// `acc[x] = min(src[x], acc[x])`, NaN in `src` skipped (the running minimum `acc` never is).
+#[inline(always)]
+fn min_into(acc: &mut [f32], src: &[f32]) {
+    for (a, &s) in acc.iter_mut().zip(src) {
+        *a = min_nn(s, *a);
+    }
+}
+
+/// `dst[x] = min(src[x], src[x + s])`.
+#[inline(always)]
+fn shifted_min(src: &[f32], dst: &mut [f32], s: usize) {
+    let n = dst.len();
+    for ((d, &a), &b) in dst.iter_mut().zip(&src[..n]).zip(&src[s..s + n]) {
+        *d = min_nn(a, b);
+    }
+}
+
+/// Windows of up to this many samples take the horizontal pass by doubling (⌊log₂ k⌋ + 1 ≤ 5
+/// minima of shifted contiguous samples, which vectorise); wider ones van Herk's recurrences
+/// (three comparisons a sample, but scalar).
+const DOUBLING_MAX_WINDOW: usize = 32;
+
+/// The horizontal pass of one row: the minimum over the k = 2r+1 samples centred on each
+/// sample, +∞ outside the row. The (NaN-free) row is written into [`HorizontalPass::input`].
+struct HorizontalPass {
+    w: usize,
+    k: usize,
+    /// The row with r samples of +∞ on the left and at least r on the right.
+    ext: Vec<f32>,
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl HorizontalPass {
+    #[inline(always)]
+    fn new(w: usize, r: usize) -> Self {
+        let k = 2 * r + 1;
+        // Van Herk works on whole groups of four blocks covering [0, w + k − 1).
+        let len = if k <= DOUBLING_MAX_WINDOW {
+            w + k - 1
+        } else {
+            (w + k - 1).div_ceil(k).div_ceil(4) * 4 * k
+        };
+        Self {
+            w,
+            k,
+            ext: vec![f32::INFINITY; len],
+            a: vec![0.0; len],
+            b: vec![0.0; len],
+        }
+    }
+
+    /// The row to filter (`w` samples).
+    #[inline(always)]
+    fn input(&mut self) -> &mut [f32] {
+        let r = self.k / 2;
+        &mut self.ext[r..r + self.w]
+    }
+
+    /// The filtered row into `dst` (`w` samples).
+    #[inline(always)]
+    fn run(&mut self, dst: &mut [f32]) {
+        let (w, k) = (self.w, self.k);
+        if k > DOUBLING_MAX_WINDOW {
+            vhgw_row(&self.ext, &mut self.a, &mut self.b, k);
+            for ((o, &a), &c) in dst.iter_mut().zip(&self.b[..w]).zip(&self.a[k - 1..k - 1 + w]) {
+                *o = min_nn(a, c);
+            }
+            return;
+        }
+        // m_s(x), the minimum of the s samples from x: m_2s(x) = min(m_s(x), m_s(x + s)); the
+        // window of k is covered by two spans of the largest power of two ≤ k.
+        let span = 1usize << (usize::BITS - 1 - k.leading_zeros());
+        let mut len = w + k - 1;
+        let mut s = 1;
+        if s < span {
+            shifted_min(&self.ext[..len], &mut self.a[..len - 1], 1);
+            len -= 1;
+            s = 2;
+        }
+        let (mut src, mut tgt) = (&mut self.a, &mut self.b);
+        while s < span {
+            shifted_min(&src[..len], &mut tgt[..len - s], s);
+            len -= s;
+            s *= 2;
+            std::mem::swap(&mut src, &mut tgt);
+        }
+        let last: &[f32] = if span == 1 { &self.ext } else { src };
+        shifted_min(&last[..len], dst, k - span);
+    }
 }
 
 /// Block prefix (`g`) and suffix (`hs`) minima of the padded row `ext` for blocks of `k`
@@ -227,6 +391,11 @@ mod tests {
             (64, 33, 7),
             (20, 19, 12),
             (9, 30, 25),
+            // Doubling up to 2r+1 = 32 (31: spans of 16), van Herk from 33; several bands.
+            (70, 130, 15),
+            (50, 140, 16),
+            (301, 200, 7),
+            (33, 64, 3),
         ] {
             let src: Vec<f32> = (0..w * h).map(|_| rng.f32()).collect();
             assert_eq!(
@@ -236,15 +405,35 @@ mod tests {
             );
         }
         // NaN samples are skipped, as `f32::min` skips them; an all-NaN window gives +∞.
-        let (w, h, r) = (29, 17, 3);
-        let mut src: Vec<f32> = (0..w * h).map(|_| rng.f32()).collect();
-        for i in (0..w * h).step_by(7) {
-            src[i] = f32::NAN;
+        for (w, h, r) in [(29, 17, 3), (29, 90, 3), (40, 70, 17)] {
+            let mut src: Vec<f32> = (0..w * h).map(|_| rng.f32()).collect();
+            for i in (0..w * h).step_by(7) {
+                src[i] = f32::NAN;
+            }
+            src[..2 * w].fill(f32::NAN);
+            let (fast, slow) = (min_filter(&src, w, h, r), min_filter_naive(&src, w, h, r));
+            assert!(fast.iter().zip(&slow).all(|(a, b)| a == b), "NaN samples {w}x{h} r={r}");
         }
-        src[..2 * w].fill(f32::NAN);
-        let (fast, slow) = (min_filter(&src, w, h, r), min_filter_naive(&src, w, h, r));
-        assert!(fast.iter().zip(&slow).all(|(a, b)| a == b), "NaN samples");
         let all_nan = vec![f32::NAN; 12];
         assert_eq!(min_filter(&all_nan, 4, 3, 1), vec![f32::INFINITY; 12]);
+    }
+
+    /// The bands depend on the thread count; the result does not, bit for bit.
+    #[test]
+    fn min_filter_is_identical_for_any_thread_count() {
+        let mut rng = Rng::new(4);
+        let (w, h) = (123, 317);
+        let src: Vec<f32> = (0..w * h).map(|_| rng.f32() - 0.5).collect();
+        for r in [2, 7, 20] {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                pool.install(|| min_filter(&src, w, h, r))
+            };
+            let (a, b) = (run(1), run(3));
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "r={r}");
+        }
     }
 }
