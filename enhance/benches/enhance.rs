@@ -27,7 +27,7 @@ use criterion::{Criterion, criterion_group};
 use turbid_enhance::bianco_lab::{BiancoParams, bianco};
 use turbid_enhance::box_filter::box_mean;
 use turbid_enhance::clahe::{ClaheParams, clahe_lab};
-use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze};
+use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze, dehaze_into};
 use turbid_enhance::guided_filter::{fast_guided_filter_color, guided_filter_gray};
 use turbid_enhance::min_filter::min_filter;
 use turbid_enhance::synth::{natural_texture, smooth_field};
@@ -51,6 +51,16 @@ fn benches(c: &mut Criterion) {
     g.bench_function("dcp_guided_color", |b| {
         let p = DehazeParams::default();
         b.iter(|| black_box(dehaze(rgb, W, H, Prior::Dark, &p, None)))
+    });
+    // The same into the planes of the previous call (what a video pipeline does): no allocation,
+    // no clearing of the six output planes.
+    g.bench_function("dcp_guided_color_into", |b| {
+        let p = DehazeParams::default();
+        let mut out = dehaze(rgb, W, H, Prior::Dark, &p, None);
+        b.iter(|| {
+            dehaze_into(rgb, W, H, Prior::Dark, &p, None, &mut out);
+            black_box(&out);
+        })
     });
     g.bench_function("dcp_guided_gray", |b| {
         let p = DehazeParams {

@@ -75,6 +75,18 @@ fn main() {
     time("dcp_guided_color", &filter, k, || {
         dehaze(rgb, W, H, Prior::Dark, &DehazeParams::default(), None)
     });
+    let mut planes_out = dehaze(rgb, W, H, Prior::Dark, &DehazeParams::default(), None);
+    time("dcp_guided_color_into", &filter, k, || {
+        turbid_enhance::dark_channel::dehaze_into(
+            rgb,
+            W,
+            H,
+            Prior::Dark,
+            &DehazeParams::default(),
+            None,
+            &mut planes_out,
+        )
+    });
     let gray = DehazeParams {
         guide: Guide::Gray,
         ..Default::default()

@@ -6,7 +6,8 @@
 //! "Guided Image Filtering", ECCV 2010 / TPAMI 2013, whose O(1) box filter this is).
 //!
 //! # How it is fast
-//! Rows are processed in a few large bands, one per thread. In a band, column sums over the
+//! Rows are processed in bands of a fixed height (at least 48 rows and four windows), in
+//! parallel. In a band, column sums over the
 //! 2r+1 rows of the window are kept (the entering row added and the leaving row subtracted,
 //! vectorised along the row), and each output row is a running sum along its column sums,
 //! computed for four quantities at once so the four add chains pipeline. Column sums and running
@@ -18,6 +19,9 @@
 //! which is how the guided filter runs in two passes over the image.
 
 use rayon::prelude::*;
+
+/// Least rows per band of [`stream_box`].
+const BAND_ROWS: usize = 48;
 
 /// Box-filter mean of `src` (`w` × `h`, row-major) over a (2r+1)² window clipped at the borders.
 pub fn box_mean(src: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
@@ -75,10 +79,11 @@ where
     for p in planes.iter() {
         assert_eq!(p.len(), w * h, "output plane size");
     }
-    let threads = rayon::current_num_threads().max(1);
-    // Bands: one per thread, but never much thinner than the window (each band starts by
-    // summing 2r+1 rows).
-    let band = h.div_ceil(threads).max((2 * r + 1).min(h)).max(1);
+    // Bands of a fixed height, whatever the thread count: a band's column sums start from their
+    // definition at its first row and are updated from there, so their rounding depends on
+    // where bands start, and the result must not depend on the thread count. Never much
+    // thinner than the window (each band starts by summing 2r+1 rows).
+    let band = BAND_ROWS.max(4 * (2 * r + 1)).min(h).max(1);
     let n_bands = h.div_ceil(band);
     let mut per_band: Vec<Vec<&mut [f32]>> = (0..n_bands).map(|_| Vec::with_capacity(planes.len())).collect();
     for p in planes.iter_mut() {
@@ -276,6 +281,25 @@ mod tests {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0f32, f32::max);
             assert!(err <= 1e-6, "{w}x{h} r={r}: max error {err}");
+        }
+    }
+
+    /// The bands do not depend on the thread count, so neither do the column sums' roundings.
+    #[test]
+    fn box_mean_is_identical_for_any_thread_count() {
+        let mut rng = Rng::new(8);
+        let (w, h) = (97, 401);
+        let src: Vec<f32> = (0..w * h).map(|_| rng.f32()).collect();
+        for r in [1, 5, 20] {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                pool.install(|| box_mean(&src, w, h, r))
+            };
+            let (a, b) = (run(1), run(3));
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "r={r}");
         }
     }
 }

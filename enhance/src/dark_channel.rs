@@ -407,12 +407,9 @@ pub fn veiling_light_naive(rgb: [&[f32]; 3], dark: &[f32], top: f32) -> [f32; 3]
     [rgb[0][i], rgb[1][i], rgb[2][i]]
 }
 
-fn rows_of(v: &mut [f32], w: usize) -> Vec<&mut [f32]> {
-    v.chunks_mut(w).collect()
-}
-
 /// Prior-based dehazing of `rgb` (`w` × `h`, linear): the dark channel, A, t, the guided-filter
 /// refinement and the recovery. If `veiling` is given it is used instead of estimating A.
+/// Allocates the returned planes; [`dehaze_into`] reuses a caller's.
 pub fn dehaze(
     rgb: [&[f32]; 3],
     w: usize,
@@ -421,49 +418,72 @@ pub fn dehaze(
     p: &DehazeParams,
     veiling: Option<[f32; 3]>,
 ) -> Dehazed {
+    let mut out = Dehazed {
+        image: [Vec::new(), Vec::new(), Vec::new()],
+        transmission: Vec::new(),
+        raw_transmission: Vec::new(),
+        veiling_light: [0.0; 3],
+        dark_channel: Vec::new(),
+    };
+    dehaze_into(rgb, w, h, prior, p, veiling, &mut out);
+    out
+}
+
+/// [`dehaze`] into the planes of `out`, which are resized to `w·h` samples if they are not that
+/// long already and then overwritten: a caller that dehazes frame after frame (or image after
+/// image of one size) pays for no allocation and no clearing of the six output planes. The
+/// result is the same as [`dehaze`]'s, bit for bit.
+pub fn dehaze_into(
+    rgb: [&[f32]; 3],
+    w: usize,
+    h: usize,
+    prior: Prior,
+    p: &DehazeParams,
+    veiling: Option<[f32; 3]>,
+    out: &mut Dehazed,
+) {
     let n = w * h;
-    // The output planes are written last; the first serves as the scratch plane of both
-    // minimum filters until then.
-    let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
-    let mut dark = vec![0.0f32; n];
-    let maxima = scaled_dark_channel_into(rgb, w, h, p.patch, prior, [1.0; 3], &mut dark, |_, row| {
+    let fit = |v: &mut Vec<f32>| {
+        if v.len() != n {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+    };
+    let Dehazed {
+        image,
+        transmission,
+        raw_transmission: raw,
+        veiling_light,
+        dark_channel: dark,
+    } = out;
+    for v in image.iter_mut().chain([&mut *transmission, &mut *raw, &mut *dark]) {
+        fit(v);
+    }
+    let maxima = scaled_dark_channel_into(rgb, w, h, p.patch, prior, [1.0; 3], dark, |_, row| {
         row_block_maxima(row)
     });
-    let a = veiling.unwrap_or_else(|| veiling_light_blocks(rgb, &dark, w, &maxima.concat(), p.top));
+    let a = veiling.unwrap_or_else(|| veiling_light_blocks(rgb, dark, w, &maxima.concat(), p.top));
+    *veiling_light = a;
     let safe = |v: f32| v.max(1e-6);
     let inv = match prior {
         Prior::Red => [1.0 / safe(1.0 - a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
         _ => [1.0 / safe(a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
     };
     let omega = p.omega;
-    let mut raw = vec![0.0f32; n];
     // t̃ = 1 − ω·dark(I/A), formed as each row of the minimum comes out.
-    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, &mut raw, |_, row| {
+    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, raw, |_, row| {
         for d in row.iter_mut() {
             *d = 1.0 - omega * *d;
         }
     });
     let t0 = p.t0;
-    let mut transmission = vec![0.0f32; w * h];
-    // The recovery of one row from its refined transmission `tr` (overwritten by t clamped).
-    let recover = |y: usize, tr: &mut [f32], o: [&mut [f32]; 3]| {
-        let s = y * w..(y + 1) * w;
-        let (ir, ig, ib) = (&rgb[0][s.clone()], &rgb[1][s.clone()], &rgb[2][s]);
-        let [o0, o1, o2] = o;
-        for x in 0..w {
-            let t = tr[x];
-            let inv_t = 1.0 / t.max(t0);
-            o0[x] = (ir[x] - a[0]) * inv_t + a[0];
-            o1[x] = (ig[x] - a[1]) * inv_t + a[1];
-            o2[x] = (ib[x] - a[2]) * inv_t + a[2];
-            tr[x] = t.clamp(0.0, 1.0);
-        }
-    };
     let s = p.gf_subsample.max(1);
+    let arch = pulp::Arch::new();
+    let [o0, o1, o2] = image;
     if p.gf_radius > 0 && s > 1 {
         // Fast guided filter: coefficients at 1/s resolution, the upsampling fused with the
         // recovery.
-        let pl = FastCoefficients::subsample(&raw, w, h, s);
+        let pl = FastCoefficients::subsample(raw, w, h, s);
         let co = match p.guide {
             Guide::Color => {
                 let gl = rgb.map(|c| FastCoefficients::subsample(c, w, h, s));
@@ -481,41 +501,30 @@ pub fn dehaze(
                 FastCoefficients::gray(&gl, &pl, w, h, s, p.gf_radius, p.gf_eps)
             }
         };
-        let [o0, o1, o2] = &mut out;
-        let (r0, r1, r2, rt) = (
-            rows_of(o0, w),
-            rows_of(o1, w),
-            rows_of(o2, w),
-            rows_of(&mut transmission, w),
-        );
-        r0.into_par_iter().zip(r1).zip(r2).zip(rt).enumerate().for_each_init(
-            || co.scratch(),
-            |(rows, tmp), (y, (((c0, c1), c2), tr))| {
-                co.upsample_row(y, rows, tmp);
-                let sl = y * w..(y + 1) * w;
-                let (ir, ig, ib) = (&rgb[0][sl.clone()], &rgb[1][sl.clone()], &rgb[2][sl]);
-                match p.guide {
-                    Guide::Color => {
-                        let (a0, a1, a2, b) = (&rows[0][..w], &rows[1][..w], &rows[2][..w], &rows[3][..w]);
-                        for x in 0..w {
-                            tr[x] = a0[x] * ir[x] + a1[x] * ig[x] + a2[x] * ib[x] + b[x];
-                        }
-                    }
-                    Guide::Gray => {
-                        let (a0, b) = (&rows[0][..w], &rows[1][..w]);
-                        for x in 0..w {
-                            tr[x] = a0[x] * luminance(ir[x], ig[x], ib[x]) + b[x];
-                        }
-                    }
-                }
-                recover(y, tr, [c0, c1, c2]);
-            },
-        );
+        let chunk = RECOVERY_ROWS * w;
+        o0.par_chunks_mut(chunk)
+            .zip(o1.par_chunks_mut(chunk))
+            .zip(o2.par_chunks_mut(chunk))
+            .zip(transmission.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(ci, (((c0, c1), c2), tr))| {
+                arch.dispatch(Recovery {
+                    rgb,
+                    w,
+                    y0: ci * RECOVERY_ROWS,
+                    a,
+                    t0,
+                    refine: Some((&co, p.guide)),
+                    image: [c0, c1, c2],
+                    transmission: tr,
+                })
+            });
     } else {
-        transmission = if p.gf_radius == 0 {
-            raw.clone()
+        if p.gf_radius == 0 {
+            transmission.copy_from_slice(raw);
         } else {
-            match p.guide {
+            let raw = &*raw;
+            *transmission = match p.guide {
                 Guide::Gray => guided_filter_gray_with(w, h, p.gf_radius, p.gf_eps, |y, g, pr| {
                     let s = y * w..(y + 1) * w;
                     for (x, i) in s.clone().enumerate() {
@@ -530,28 +539,101 @@ pub fn dehaze(
                     }
                     pr.copy_from_slice(&raw[s]);
                 }),
-            }
-        };
-        let [o0, o1, o2] = &mut out;
-        let (r0, r1, r2, rt) = (
-            rows_of(o0, w),
-            rows_of(o1, w),
-            rows_of(o2, w),
-            rows_of(&mut transmission, w),
-        );
-        r0.into_par_iter()
-            .zip(r1)
-            .zip(r2)
-            .zip(rt)
+            };
+        }
+        let chunk = RECOVERY_ROWS * w;
+        o0.par_chunks_mut(chunk)
+            .zip(o1.par_chunks_mut(chunk))
+            .zip(o2.par_chunks_mut(chunk))
+            .zip(transmission.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(|(y, (((c0, c1), c2), tr))| recover(y, tr, [c0, c1, c2]));
+            .for_each(|(ci, (((c0, c1), c2), tr))| {
+                arch.dispatch(Recovery {
+                    rgb,
+                    w,
+                    y0: ci * RECOVERY_ROWS,
+                    a,
+                    t0,
+                    refine: None,
+                    image: [c0, c1, c2],
+                    transmission: tr,
+                })
+            });
     }
-    Dehazed {
-        image: out,
-        transmission,
-        raw_transmission: raw,
-        veiling_light: a,
-        dark_channel: dark,
+}
+
+/// Rows per task of the recovery pass.
+const RECOVERY_ROWS: usize = 8;
+
+/// The last pass over a band of rows from `y0`: the refined transmission (from the fast guided
+/// filter's coefficients, upsampled, if `refine` is given; else `transmission` holds it
+/// already), the recovery J = (I − A)/max(t, t0) + A, and t clamped to [0, 1]. A task that
+/// [`pulp::Arch::dispatch`] compiles once per instruction set; the operations are IEEE ones
+/// without contraction, so every instruction set gives the same result.
+struct Recovery<'a> {
+    rgb: [&'a [f32]; 3],
+    w: usize,
+    y0: usize,
+    a: [f32; 3],
+    t0: f32,
+    refine: Option<(&'a FastCoefficients, Guide)>,
+    image: [&'a mut [f32]; 3],
+    transmission: &'a mut [f32],
+}
+
+impl pulp::WithSimd for Recovery<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Recovery {
+            rgb,
+            w,
+            y0,
+            a,
+            t0,
+            refine,
+            image: [c0, c1, c2],
+            transmission,
+        } = self;
+        let mut scratch = refine.map(|(co, _)| co.scratch());
+        for (j, (((o0, o1), o2), tr)) in c0
+            .chunks_exact_mut(w)
+            .zip(c1.chunks_exact_mut(w))
+            .zip(c2.chunks_exact_mut(w))
+            .zip(transmission.chunks_exact_mut(w))
+            .enumerate()
+        {
+            let y = y0 + j;
+            let sl = y * w..(y + 1) * w;
+            let (ir, ig, ib) = (&rgb[0][sl.clone()], &rgb[1][sl.clone()], &rgb[2][sl]);
+            if let (Some((co, guide)), Some((rows, tmp))) = (refine, scratch.as_mut()) {
+                co.upsample_row(y, rows, tmp);
+                match guide {
+                    Guide::Color => {
+                        let (a0, a1, a2, b) = (&rows[0][..w], &rows[1][..w], &rows[2][..w], &rows[3][..w]);
+                        for x in 0..w {
+                            tr[x] = a0[x] * ir[x] + a1[x] * ig[x] + a2[x] * ib[x] + b[x];
+                        }
+                    }
+                    Guide::Gray => {
+                        let (a0, b) = (&rows[0][..w], &rows[1][..w]);
+                        for x in 0..w {
+                            tr[x] = a0[x] * luminance(ir[x], ig[x], ib[x]) + b[x];
+                        }
+                    }
+                }
+            }
+            let (o0, o1, o2) = (&mut o0[..w], &mut o1[..w], &mut o2[..w]);
+            for x in 0..w {
+                let t = tr[x];
+                let inv_t = 1.0 / t.max(t0);
+                o0[x] = (ir[x] - a[0]) * inv_t + a[0];
+                o1[x] = (ig[x] - a[1]) * inv_t + a[1];
+                o2[x] = (ib[x] - a[2]) * inv_t + a[2];
+                tr[x] = t.clamp(0.0, 1.0);
+            }
+        }
     }
 }
 
@@ -759,6 +841,62 @@ mod tests {
             let rms = (se / (w * h) as f64).sqrt();
             eprintln!("{guide:?}: fast vs exact t: max {max:.4}, RMS {rms:.5}");
             assert!(rms < 0.003 && max < 0.08, "{guide:?}: max {max}, RMS {rms}");
+        }
+    }
+
+    /// Every output plane is the same bit for bit at any thread count (the bands of the passes
+    /// depend on it), for both guides, the fast and the exact refinement; and `dehaze_into` on
+    /// planes of another call (of another size first) gives what `dehaze` gives.
+    #[test]
+    fn dehaze_is_identical_for_any_thread_count_and_into_reused_planes() {
+        let (w, h) = (333, 251);
+        let j = natural_texture(w, h, 0.35, 9);
+        let t = smooth_field(w, h, 100.0, 0.3, 0.9, 10);
+        let a = [0.80f32, 0.85, 0.90];
+        let img: Vec<Vec<f32>> = (0..3)
+            .map(|c| (0..w * h).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect())
+            .collect();
+        let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
+        let bits = |d: &Dehazed| -> Vec<u32> {
+            d.image
+                .iter()
+                .chain([&d.transmission, &d.raw_transmission, &d.dark_channel])
+                .flat_map(|v| v.iter().map(|x| x.to_bits()))
+                .chain(d.veiling_light.iter().map(|x| x.to_bits()))
+                .collect()
+        };
+        for (guide, gf_subsample) in [(Guide::Color, 4), (Guide::Gray, 4), (Guide::Color, 1), (Guide::Gray, 1)] {
+            let p = DehazeParams {
+                guide,
+                gf_subsample,
+                ..Default::default()
+            };
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                pool.install(|| dehaze(rgb, w, h, Prior::Dark, &p, None))
+            };
+            let one = bits(&run(1));
+            for threads in [2, 3, 7] {
+                assert!(
+                    one == bits(&run(threads)),
+                    "{guide:?} s={gf_subsample}: {threads} threads"
+                );
+            }
+            let mut reused = dehaze(
+                [&img[0][..w * 10], &img[1][..w * 10], &img[2][..w * 10]],
+                w,
+                10,
+                Prior::Red,
+                &p,
+                None,
+            );
+            dehaze_into(rgb, w, h, Prior::Dark, &p, None, &mut reused);
+            assert!(one == bits(&reused), "{guide:?} s={gf_subsample}: into reused planes");
+            dehaze_into(rgb, w, h, Prior::Dark, &p, None, &mut reused);
+            assert!(one == bits(&reused), "{guide:?} s={gf_subsample}: into its own planes");
         }
     }
 }

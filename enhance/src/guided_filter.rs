@@ -248,6 +248,7 @@ fn upsample_table(n: usize, nl: usize, s: usize) -> Vec<(u32, u32, f32)> {
 /// Linear interpolation of the samples `t` (sample j at j·s + ⌊s/2⌋) to every position of
 /// `out`, clamped at the ends: between samples j and j + 1 the s positions get
 /// t_j + (t_(j+1) − t_j)·k/s, k = 0..s (a fixed pattern of weights, so the loop vectorises).
+#[inline(always)]
 fn upsample_line(t: &[f32], out: &mut [f32], s: usize) {
     let (n, nl, h) = (out.len(), t.len(), s / 2);
     let first = h.min(n);
@@ -412,6 +413,7 @@ impl FastCoefficients {
 
     /// The upsampled coefficient rows at full-resolution row `y`: `rows[c]` (each `w` long) for
     /// every plane; `tmp` is scratch of one low-resolution row per plane.
+    #[inline(always)]
     pub fn upsample_row(&self, y: usize, rows: &mut [Vec<f32>], tmp: &mut [Vec<f32>]) {
         let (j0, j1, fy) = self.ys[y];
         let (j0, j1) = (j0 as usize * self.wl, j1 as usize * self.wl);
