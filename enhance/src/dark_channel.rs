@@ -30,11 +30,17 @@
 //! The same machinery serves the underwater variants, which change only the channels of the
 //! prior: [`crate::udcp`] (G, B) and [`crate::red_channel`] (1 − R, G, B); see [`Prior`].
 //!
-//! Passes over the full-resolution image in [`dehaze`]: the dark channel (its horizontal
-//! minimum fed straight from R, G, B, its vertical pass writing the block maxima), the dark
-//! channel of I/A (forming t̃ = 1 − ω·dark as each row comes out), the subsampling, and one
-//! fused pass that upsamples ā, b̄, forms t and recovers J. The horizontal passes use the first
-//! output plane as scratch, so no full-resolution plane is allocated beyond the six returned.
+//! Passes over the full-resolution image in [`dehaze`]: the dark channel (the minimum filter's
+//! vertical pass fed straight from R, G, B, its rows going through the horizontal pass into the
+//! output, which records the block maxima as it writes each row), the dark channel of I/A
+//! (forming t̃ = 1 − ω·dark as each row comes out), the subsampling (one row in s), and one
+//! fused pass that upsamples ā, b̄, forms t and recovers J. No full-resolution plane is
+//! allocated beyond the six returned, and [`dehaze_into`] writes into a caller's planes, so a
+//! caller that dehazes image after image of one size allocates and clears none of them. The
+//! minimum filters and the recovery are compiled for AVX2 as well as the portable baseline and
+//! chosen at run time. Every output is the same bit for bit whatever the thread count (test
+//! `dehaze_is_identical_for_any_thread_count_and_into_reused_planes`) and, by construction
+//! (exact minima, IEEE arithmetic without fused multiply-adds), whatever the instruction set.
 //!
 //! Works on linear RGB (where the formation model holds). The transmission returned is the
 //! refined one clamped to [0, 1]; the recovery uses max(t, t0).
