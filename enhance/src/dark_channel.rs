@@ -513,18 +513,26 @@ pub fn dehaze_into(
             .zip(o2.par_chunks_mut(chunk))
             .zip(transmission.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(|(ci, (((c0, c1), c2), tr))| {
-                arch.dispatch(Recovery {
-                    rgb,
-                    w,
-                    y0: ci * RECOVERY_ROWS,
-                    a,
-                    t0,
-                    refine: Some((&co, p.guide)),
-                    image: [c0, c1, c2],
-                    transmission: tr,
-                })
-            });
+            .for_each_init(
+                || co.scratch(),
+                |(rows, tmp), (ci, (((c0, c1), c2), tr))| {
+                    arch.dispatch(Recovery {
+                        rgb,
+                        w,
+                        y0: ci * RECOVERY_ROWS,
+                        a,
+                        t0,
+                        refine: Some(Refinement {
+                            co: &co,
+                            guide: p.guide,
+                            rows,
+                            tmp,
+                        }),
+                        image: [c0, c1, c2],
+                        transmission: tr,
+                    })
+                },
+            );
     } else {
         if p.gf_radius == 0 {
             transmission.copy_from_slice(raw);
@@ -582,9 +590,18 @@ struct Recovery<'a> {
     y0: usize,
     a: [f32; 3],
     t0: f32,
-    refine: Option<(&'a FastCoefficients, Guide)>,
+    refine: Option<Refinement<'a>>,
     image: [&'a mut [f32]; 3],
     transmission: &'a mut [f32],
+}
+
+/// The fast guided filter's coefficients and guide for [`Recovery`], with scratch rows for
+/// their upsampling ([`FastCoefficients::scratch`], reused from task to task).
+struct Refinement<'a> {
+    co: &'a FastCoefficients,
+    guide: Guide,
+    rows: &'a mut [Vec<f32>],
+    tmp: &'a mut [Vec<f32>],
 }
 
 impl pulp::WithSimd for Recovery<'_> {
@@ -602,7 +619,7 @@ impl pulp::WithSimd for Recovery<'_> {
             image: [c0, c1, c2],
             transmission,
         } = self;
-        let mut scratch = refine.map(|(co, _)| co.scratch());
+        let mut refine = refine;
         for (j, (((o0, o1), o2), tr)) in c0
             .chunks_exact_mut(w)
             .zip(c1.chunks_exact_mut(w))
@@ -613,7 +630,7 @@ impl pulp::WithSimd for Recovery<'_> {
             let y = y0 + j;
             let sl = y * w..(y + 1) * w;
             let (ir, ig, ib) = (&rgb[0][sl.clone()], &rgb[1][sl.clone()], &rgb[2][sl]);
-            if let (Some((co, guide)), Some((rows, tmp))) = (refine, scratch.as_mut()) {
+            if let Some(Refinement { co, guide, rows, tmp }) = refine.as_mut() {
                 co.upsample_row(y, rows, tmp);
                 match guide {
                     Guide::Color => {
