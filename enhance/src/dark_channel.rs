@@ -259,13 +259,17 @@ pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f3
     );
     let keep = ((n as f64 * top as f64).ceil() as usize).clamp(1, n);
     let key = |v: f32| if v.is_nan() { f32::NEG_INFINITY } else { v };
+    // Selections on integer keys of the IEEE total order (what `total_cmp` compares).
     let theta = if keep <= bmax.len() {
-        let mut m: Vec<f32> = bmax.iter().map(|&v| key(v)).collect();
-        *m.select_nth_unstable_by(keep - 1, |a, b| b.total_cmp(a)).1
+        let mut m: Vec<u32> = bmax.iter().map(|&v| order_key(key(v))).collect();
+        order_value(*m.select_nth_unstable_by(keep - 1, |a, b| b.cmp(a)).1)
     } else {
         f32::NEG_INFINITY
     };
-    let mut cand: Vec<(f32, usize)> = Vec::new();
+    // Candidates as one u64 each: the complement of the value's key (so larger values come
+    // first), then the index (lower first among equal values).
+    assert!(n <= u32::MAX as usize, "pixel indices fit 32 bits");
+    let mut cand: Vec<u64> = Vec::new();
     for (bi, &bm) in bmax.iter().enumerate() {
         if !(key(bm) >= theta) {
             continue;
@@ -275,18 +279,18 @@ pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f3
         let x1 = (x0 + MAX_BLOCK).min((y + 1) * w);
         for (i, &v) in dark[x0..x1].iter().enumerate() {
             if v >= theta {
-                cand.push((v, x0 + i));
+                cand.push(((!order_key(v) as u64) << 32) | (x0 + i) as u64);
             }
         }
     }
     let m = keep.min(cand.len());
     let mut best = (f32::NEG_INFINITY, usize::MAX);
     if m > 0 {
-        let order = |a: &(f32, usize), b: &(f32, usize)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
         if m < cand.len() {
-            cand.select_nth_unstable_by(m - 1, order);
+            cand.select_nth_unstable(m - 1);
         }
-        for &(_, i) in &cand[..m] {
+        for &c in &cand[..m] {
+            let i = (c & 0xffff_ffff) as usize;
             let v = rgb[0][i] + rgb[1][i] + rgb[2][i];
             if v > best.0 || (v == best.0 && i < best.1) {
                 best = (v, i);
@@ -302,6 +306,12 @@ pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f3
 fn order_key(v: f32) -> u32 {
     let b = v.to_bits();
     if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// The inverse of [`order_key`].
+#[inline(always)]
+fn order_value(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
 }
 
 /// He et al.'s veiling light: among the `top` fraction of pixels with the highest `dark`, the
@@ -754,6 +764,28 @@ mod tests {
                 "{guide:?} s={gf_subsample}: A {:?}, t RMSE {rmse:.4}, J PSNR {q:.2} dB",
                 out.veiling_light
             );
+        }
+    }
+
+    /// The integer keys order floats as `total_cmp` does and invert exactly.
+    #[test]
+    fn order_keys_follow_the_total_order_and_invert() {
+        let vals = [
+            f32::NEG_INFINITY,
+            -1.5,
+            -1e-30,
+            -0.0,
+            0.0,
+            1e-30,
+            0.25,
+            1.0,
+            f32::INFINITY,
+        ];
+        for (i, &a) in vals.iter().enumerate() {
+            assert_eq!(order_value(order_key(a)).to_bits(), a.to_bits());
+            for &b in &vals[i + 1..] {
+                assert!(order_key(a) < order_key(b), "{a} {b}");
+            }
         }
     }
 
