@@ -15,13 +15,14 @@
 //!
 //! Dark channel prior, min and box filters after the session-4 work (branch `dcp`; figures for
 //! the lead to replace with idle medians): instructions per pixel per call, measured as above,
-//! dcp_guided_color 124.6 → 84.5 (about 24 of them the clearing of the six returned planes),
+//! dcp_guided_color 124.6 → 81.3 (about 24 of them the clearing of the six returned planes),
 //! dcp_guided_color_into (the same into the planes of the previous call: no allocation, no
-//! clearing) 60.5, dcp_guided_gray 107.2 → 68.1, min_filter_r7 24.7 → 9.0, box_mean_r20
-//! 21.7 → 22.4 (bands of fixed height, so that the result does not depend on the thread
-//! count). CPU time per call on the shared machine (load average 2.6 to 4, so about one core
-//! free; `examples/timing.rs`, 30 calls): dcp_guided_color 24.7 → 21.0 ms, _into 17.3 ms,
-//! dcp_guided_gray 20.2 → 16.8 ms, min_filter_r7 3.3 → 2.0 ms, box_mean_r20 3.8 → 4.2 ms.
+//! clearing) 57.1, dcp_guided_gray 107.2 → 65.9, min_filter_r7 24.7 → 8.6, box_mean_r20
+//! 21.7 → 22.3 (bands of fixed height, so that the result does not depend on the thread
+//! count). CPU time per call on the shared machine (load average about 3, so about one core
+//! free; `examples/timing.rs`, 30 calls, two runs alternating with the previous build):
+//! dcp_guided_color 29.5 → 27.2 ms, dcp_guided_color_into 20.3 ms, dcp_guided_gray
+//! 25.7 → 21.3 ms, min_filter_r7 3.5 → 2.0 ms, box_mean_r20 3.7 → 4.0 ms.
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would
