@@ -18,6 +18,17 @@
 //! the dispatch): bianco 12.5 → 6.5 ms, clahe_lab 32 → 15.3, grey_world_u8 2.23 → 1.56,
 //! grey_world_in_place 1.8 (memory-bound, unchanged).
 //!
+//! Dark channel prior, min and box filters after the session-4 work (branch `dcp`; figures for
+//! the lead to replace with idle medians): instructions per pixel per call, measured as above,
+//! dcp_guided_color 124.6 → 81.3 (about 24 of them the clearing of the six returned planes),
+//! dcp_guided_color_into (the same into the planes of the previous call: no allocation, no
+//! clearing) 57.1, dcp_guided_gray 107.2 → 65.9, min_filter_r7 24.7 → 8.6, box_mean_r20
+//! 21.7 → 22.3 (bands of fixed height, so that the result does not depend on the thread
+//! count). CPU time per call on the shared machine (load average about 3, so about one core
+//! free; `examples/timing.rs`, 30 calls, two runs alternating with the previous build):
+//! dcp_guided_color 29.5 → 27.2 ms, dcp_guided_color_into 20.3 ms, dcp_guided_gray
+//! 25.7 → 21.3 ms, min_filter_r7 3.5 → 2.0 ms, box_mean_r20 3.7 → 4.0 ms.
+//!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would
 //! page-fault all its output pages in again (about 4 µs a 4 KiB page on the reference VM: 24 ms
@@ -32,7 +43,7 @@ use criterion::{Criterion, criterion_group};
 use turbid_enhance::bianco_lab::{BiancoParams, bianco};
 use turbid_enhance::box_filter::box_mean;
 use turbid_enhance::clahe::{ClaheParams, clahe_lab};
-use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze};
+use turbid_enhance::dark_channel::{DehazeParams, Guide, Prior, dehaze, dehaze_into};
 use turbid_enhance::guided_filter::{fast_guided_filter_color, guided_filter_gray};
 use turbid_enhance::min_filter::min_filter;
 use turbid_enhance::synth::{natural_texture, smooth_field};
@@ -56,6 +67,16 @@ fn benches(c: &mut Criterion) {
     g.bench_function("dcp_guided_color", |b| {
         let p = DehazeParams::default();
         b.iter(|| black_box(dehaze(rgb, W, H, Prior::Dark, &p, None)))
+    });
+    // The same into the planes of the previous call (what a video pipeline does): no allocation,
+    // no clearing of the six output planes.
+    g.bench_function("dcp_guided_color_into", |b| {
+        let p = DehazeParams::default();
+        let mut out = dehaze(rgb, W, H, Prior::Dark, &p, None);
+        b.iter(|| {
+            dehaze_into(rgb, W, H, Prior::Dark, &p, None, &mut out);
+            black_box(&out);
+        })
     });
     g.bench_function("dcp_guided_gray", |b| {
         let p = DehazeParams {
