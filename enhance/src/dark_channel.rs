@@ -37,7 +37,7 @@
 //! fused pass that upsamples ā, b̄, forms t and recovers J. No full-resolution plane is
 //! allocated beyond the six returned, and [`dehaze_into`] writes into a caller's planes, so a
 //! caller that dehazes image after image of one size allocates and clears none of them. The
-//! minimum filters and the recovery are compiled for AVX2 as well as the portable baseline and
+//! minimum filters and the recovery are compiled for AVX-512 and AVX2 as well as the portable baseline and
 //! chosen at run time. Every output is the same bit for bit whatever the thread count (test
 //! `dehaze_is_identical_for_any_thread_count_and_into_reused_planes`) and, by construction
 //! (exact minima, IEEE arithmetic without fused multiply-adds), whatever the instruction set.

@@ -20,7 +20,7 @@
 //! instance) it takes the window minimum by doubling, m_2s(x) = min(m_s(x), m_s(x + s)), and
 //! two overlapping spans of the largest power of two ≤ 2r+1: ⌊log₂(2r+1)⌋ + 1 ≤ 5 minima a
 //! sample on contiguous samples, which vectorise, against van Herk's three scalar ones (so the
-//! work per pixel stays bounded whatever r). The loops are compiled for AVX2 as well as the
+//! work per pixel stays bounded whatever r). The loops are compiled for AVX-512 and AVX2 as well as the
 //! portable baseline and chosen at run time ([`pulp`]). Minima are exact, so the result is the
 //! same bit for bit whatever the banding, the thread count or the instruction set.
 
@@ -89,7 +89,7 @@ where
         .zip(per_row.par_chunks_mut(band))
         .enumerate()
         .for_each(|(bi, (ob, pv))| {
-            // Compiled for the best instruction set the CPU has (AVX2 where present), chosen at
+            // Compiled for the best instruction set the CPU has (AVX-512 or AVX2 where present), chosen at
             // run time; minima are exact, so every choice gives the same result.
             crate::util::dispatch(MinFilterBand {
                 w,
