@@ -111,8 +111,10 @@ pub fn apply_gains(rgb: [&[f32]; 3], g: [f32; 3]) -> [Vec<f32>; 3] {
 /// Grey-world white balance of 8-bit planes (the form OpenCV users time on `uint8` images):
 /// the illuminant e_c is the exact mean of each channel (integer sums), the gains are
 /// [`gains`]`(e)` and each output is min(round(I_c · g_c), 255) (`f32` product, halves away
-/// from zero), looked up two samples at a time in a 2¹⁶-entry table per channel (built from
-/// the 256-entry one). One read pass over the planes for the means, one read and one write
+/// from zero), computed as min((I_c·m_c + 2¹⁵) >> 16, 255) with a 16-bit fixed-point gain m_c
+/// checked to reproduce the 256-entry table of that definition exactly (vectorised integer
+/// arithmetic), or, for the ~0.1 % of gains none reproduces, looked up two samples at a time in a
+/// 2¹⁶-entry table built from the 256-entry one. One read pass over the planes for the means, one read and one write
 /// pass for the output. Returns the balanced planes and the illuminant (mean colour,
 /// in 8-bit units).
 pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
@@ -132,34 +134,27 @@ pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
         .reduce(|| [0u64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]);
     let e = sums.map(|s| s as f64 / n as f64);
     let g = gains(e);
-    // The output of every byte, then of every pair of bytes (little-endian u16 in, u16 out), so
-    // the scalar look-up loop handles two samples a look-up.
-    let luts: [[u8; 256]; 3] = g.map(|gc| std::array::from_fn(|v| (v as f32 * gc).round().min(255.0) as u8));
-    let pairs: Vec<Vec<u16>> = luts
-        .par_iter()
-        .map(|l| {
-            let lo: Vec<u16> = l.iter().map(|&v| v as u16).collect();
-            let mut t = Vec::with_capacity(1 << 16);
-            for &hi in l {
-                let h = (hi as u16) << 8;
-                t.extend(lo.iter().map(|&v| v | h));
-            }
-            t
-        })
-        .collect();
     let mut out = [vec![0u8; n], vec![0u8; n], vec![0u8; n]];
-    let [o0, o1, o2] = &mut out;
-    o0.par_chunks_mut(chunk)
-        .zip(o1.par_chunks_mut(chunk))
-        .zip(o2.par_chunks_mut(chunk))
-        .enumerate()
-        .for_each(|(ci, ((c0, c1), c2))| {
-            let base = ci * chunk;
-            for (c, o) in [c0, c1, c2].into_iter().enumerate() {
-                let (pair, lut) = (&pairs[c][..], &luts[c]);
-                let src = &rgb[c][base..base + o.len()];
-                // Four samples a step: one 4-byte load, two pair look-ups, one 4-byte store.
-                let mut di = o.chunks_exact_mut(4);
+    for (c, o) in out.iter_mut().enumerate() {
+        let lut: [u8; 256] = std::array::from_fn(|v| (v as f32 * g[c]).round().min(255.0) as u8);
+        scale_bytes(rgb[c], o, &lut, fixed_point_gain(&lut, g[c]));
+    }
+    (out, e)
+}
+
+/// `dst[i] = lut[src[i]]`, in parallel blocks: by the fixed-point gain `m` where one reproduces
+/// the table ([`fixed_point_gain`]: integer arithmetic the compiler vectorises, 16 samples a step
+/// with AVX-512), else by look-ups of two samples at a time in the table of byte pairs.
+fn scale_bytes(src: &[u8], dst: &mut [u8], lut: &[u8; 256], m: Option<u32>) {
+    const BLOCK: usize = 1 << 16;
+    let blocks = dst.par_chunks_mut(BLOCK).zip(src.par_chunks(BLOCK));
+    match m {
+        Some(m) => blocks.for_each(|(dst, src)| dispatch(ScaleBytes { src, dst, m })),
+        None => {
+            let pair = byte_pair_table(lut);
+            blocks.for_each(|(dst, src)| {
+                // Four samples a step: one 4-byte load, two pair look-ups, one store.
+                let mut di = dst.chunks_exact_mut(4);
                 let mut si = src.chunks_exact(4);
                 for (d, s) in (&mut di).zip(&mut si) {
                     let v = u32::from_le_bytes([s[0], s[1], s[2], s[3]]);
@@ -170,9 +165,59 @@ pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
                 for (d, &s) in di.into_remainder().iter_mut().zip(si.remainder()) {
                     *d = lut[s as usize];
                 }
-            }
-        });
-    (out, e)
+            });
+        }
+    }
+}
+
+/// A 16-bit fixed-point form m of the gain `g` with min((s·m + 2¹⁵) >> 16, 255) = `lut[s]` for
+/// every byte s, if one of round(g·2¹⁶) and its four neighbours reproduces the table exactly;
+/// checked on all 256 inputs, so the fixed-point path gives the table's bytes by construction.
+/// None (use the table) for the rare gains where the f32 product s·g rounds to the other side
+/// of a half (about 0.1 % of gains in [0.2, 6]), and for g ≥ 255 or not finite.
+fn fixed_point_gain(lut: &[u8; 256], g: f32) -> Option<u32> {
+    if !(g.is_finite() && g >= 0.0 && g < 255.0) {
+        return None;
+    }
+    let m0 = (f64::from(g) * 65536.0).round() as i64;
+    [m0, m0 - 1, m0 + 1, m0 - 2, m0 + 2].into_iter().find_map(|m| {
+        let m = u32::try_from(m)
+            .ok()
+            .filter(|&m| u64::from(m) * 255 + 32768 < 1 << 32)?;
+        (0..256u32)
+            .all(|s| ((s * m + 32768) >> 16).min(255) as u8 == lut[s as usize])
+            .then_some(m)
+    })
+}
+
+/// The output of every pair of bytes (a little-endian u16 in, u16 out) from the 256-entry table,
+/// so the scalar look-up loop handles two samples a look-up.
+fn byte_pair_table(lut: &[u8; 256]) -> Vec<u16> {
+    let mut t = Vec::with_capacity(1 << 16);
+    for &hi in lut {
+        let h = (hi as u16) << 8;
+        t.extend(lut.iter().map(|&v| v as u16 | h));
+    }
+    t
+}
+
+/// min((s·m + 2¹⁵) >> 16, 255) of every byte s ([`fixed_point_gain`]), for [`dispatch`]: a
+/// straight-line integer loop the compiler vectorises.
+struct ScaleBytes<'a> {
+    src: &'a [u8],
+    dst: &'a mut [u8],
+    m: u32,
+}
+
+impl pulp::WithSimd for ScaleBytes<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let m = self.m;
+        for (d, &s) in self.dst.iter_mut().zip(self.src) {
+            *d = ((s as u32 * m + 32768) >> 16).min(255) as u8;
+        }
+    }
 }
 
 /// Σ of bytes (below 2³² for the block sizes used), for [`dispatch`].
@@ -287,6 +332,56 @@ mod tests {
             for i in 0..n {
                 let d = (out[c][i] as f32 - fo[c][i].round().min(255.0)).abs();
                 assert!(d <= 1.0, "channel {c} pixel {i}: {} vs {}", out[c][i], fo[c][i]);
+            }
+        }
+    }
+
+    /// The fixed-point gain, where one is found, gives min(round(s·g), 255) (the definition, in
+    /// f32) for every byte s; it is found for nearly every gain; and both application paths
+    /// (fixed point and the byte-pair table) give the definition on a plane of every byte value.
+    #[test]
+    fn u8_gains_by_fixed_point_and_by_table_match_the_definition() {
+        let definition = |s: u32, g: f32| (s as f32 * g).round().min(255.0) as u8;
+        let (mut found, mut missing) = (0, 0);
+        let mut missing_gain = None;
+        for k in 0..20_000 {
+            let g = 0.05 + 20.0 * (k as f32 + 0.5) / 20_000.0;
+            let lut: [u8; 256] = std::array::from_fn(|s| definition(s as u32, g));
+            match fixed_point_gain(&lut, g) {
+                Some(m) => {
+                    found += 1;
+                    for s in 0..256u32 {
+                        assert_eq!(
+                            ((s * m + 32768) >> 16).min(255) as u8,
+                            definition(s, g),
+                            "g = {g}, s = {s}"
+                        );
+                    }
+                }
+                None => {
+                    missing += 1;
+                    missing_gain.get_or_insert(g);
+                }
+            }
+        }
+        assert!(
+            missing * 100 < found,
+            "{missing} of {} gains without a fixed-point form",
+            found + missing
+        );
+        assert!(fixed_point_gain(&[255; 256], f32::INFINITY).is_none());
+        // Every byte value, an odd length (the table path's single-byte tail), several blocks.
+        let src: Vec<u8> = (0..(3 << 16) + 7).map(|i| (i * 37 % 256) as u8).collect();
+        for g in [0.37f32, 1.0, 2.6, missing_gain.unwrap_or(3.3)] {
+            let lut: [u8; 256] = std::array::from_fn(|s| definition(s as u32, g));
+            let want: Vec<u8> = src.iter().map(|&s| definition(s as u32, g)).collect();
+            let mut by_table = vec![0; src.len()];
+            scale_bytes(&src, &mut by_table, &lut, None);
+            assert!(by_table == want, "table, g = {g}");
+            if let Some(m) = fixed_point_gain(&lut, g) {
+                let mut by_fixed = vec![0; src.len()];
+                scale_bytes(&src, &mut by_fixed, &lut, Some(m));
+                assert!(by_fixed == want, "fixed point, g = {g}");
             }
         }
     }
