@@ -174,9 +174,9 @@ fn scale_bytes(src: &[u8], dst: &mut [u8], lut: &[u8; 256], m: Option<u32>) {
 /// every byte s, if one of round(g·2¹⁶) and its four neighbours reproduces the table exactly;
 /// checked on all 256 inputs, so the fixed-point path gives the table's bytes by construction.
 /// None (use the table) for the rare gains where the f32 product s·g rounds to the other side
-/// of a half (about 0.1 % of gains in [0.2, 6]), and for g ≥ 255 or not finite.
+/// of a half (about 0.1 % of gains in [0.2, 6]), and for g outside [0, 255) or NaN.
 fn fixed_point_gain(lut: &[u8; 256], g: f32) -> Option<u32> {
-    if !(g.is_finite() && g >= 0.0 && g < 255.0) {
+    if !(0.0..255.0).contains(&g) {
         return None;
     }
     let m0 = (f64::from(g) * 65536.0).round() as i64;
