@@ -28,7 +28,7 @@
 
 use rayon::prelude::*;
 
-use crate::util::{dispatch, fast_inv_cbrt};
+use crate::util::{cleared_plane, dispatch, fast_inv_cbrt};
 
 /// RGB → LMS (Reinhard et al. 2001).
 pub const RGB_TO_LMS: [[f32; 3]; 3] = [
@@ -324,7 +324,7 @@ pub fn bianco(rgb: [&[f32]; 3], p: &BiancoParams) -> BiancoResult {
         }
     }
     // Pass 2: the output.
-    let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    let mut out = [(); 3].map(|_| cleared_plane::<f32>(n));
     {
         let [o0, o1, o2] = &mut out;
         let op = Pass2 { rgb, t, ylo, inv_range };

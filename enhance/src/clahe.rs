@@ -23,7 +23,7 @@
 
 use rayon::prelude::*;
 
-use crate::util::{dispatch, fast_cbrt_nodiv, floor_small, round_nonneg, small_int};
+use crate::util::{cleared_plane, dispatch, fast_cbrt_nodiv, floor_small, round_nonneg, small_int};
 
 /// Parameters; [`ClaheParams::default`] is 8×8 tiles, clip 2.0.
 #[derive(Clone, Copy, Debug)]
@@ -167,7 +167,7 @@ pub fn clahe_u8(src: &[u8], w: usize, h: usize, p: &ClaheParams) -> Vec<u8> {
     let (tw, th) = tile_size(w, h, p);
     let xs = axis_weights(w, tw, p.tiles_x);
     let ys = axis_weights(h, th, p.tiles_y);
-    let mut out = vec![0u8; w * h];
+    let mut out = cleared_plane::<u8>(w * h);
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         let (ty1, ty2, ya) = ys[y];
         let ya1 = 1.0 - ya;
@@ -194,7 +194,7 @@ pub fn clahe_f32(v: &[f32], w: usize, h: usize, p: &ClaheParams) -> Vec<f32> {
         .map(|&x| small_int(round_nonneg(x.clamp(0.0, 255.0))) as u8)
         .collect();
     let luts = tile_luts(&bins, w, h, p);
-    let mut out = vec![0.0f32; w * h];
+    let mut out = cleared_plane::<f32>(w * h);
     apply_luts(v, w, h, p, &luts, |_, _, val| val, &mut out);
     out
 }
@@ -267,7 +267,7 @@ fn lab_finv(f: f32) -> f32 {
 pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<f32>; 3] {
     let n = w * h;
     let fwd = turbid_core::color::LINEAR_SRGB_TO_XYZ.to_cols_array();
-    let mut bins = vec![0u8; n];
+    let mut bins = cleared_plane::<u8>(n);
     bins.par_chunks_mut(w).enumerate().for_each(|(y, bc)| {
         let s = y * w..(y + 1) * w;
         dispatch(BinRow {
@@ -291,7 +291,7 @@ pub fn clahe_lab(rgb: [&[f32]; 3], w: usize, h: usize, p: &ClaheParams) -> [Vec<
     }
     let xa: Vec<f32> = xs.iter().map(|t| t.2).collect();
     let m = turbid_core::color::XYZ_TO_LINEAR_SRGB.to_cols_array();
-    let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    let mut out = [(); 3].map(|_| cleared_plane::<f32>(n));
     let [o0, o1, o2] = &mut out;
     o0.par_chunks_mut(w)
         .zip(o1.par_chunks_mut(w))

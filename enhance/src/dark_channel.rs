@@ -49,7 +49,7 @@ use rayon::prelude::*;
 
 use crate::guided_filter::{FastCoefficients, guided_filter_color_with, guided_filter_gray_with};
 use crate::min_filter::{RowFill, min_filter_into};
-use crate::util::luminance;
+use crate::util::{cleared_plane, luminance};
 
 /// Which channels the prior takes its minimum over.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -140,7 +140,7 @@ pub fn dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: P
 }
 
 fn scaled_dark_channel(rgb: [&[f32]; 3], w: usize, h: usize, patch: usize, prior: Prior, inv: [f32; 3]) -> Vec<f32> {
-    let mut out = vec![0.0f32; w * h];
+    let mut out = cleared_plane::<f32>(w * h);
     scaled_dark_channel_into(rgb, w, h, patch, prior, inv, &mut out, |_, _| ());
     out
 }
@@ -459,10 +459,11 @@ pub fn dehaze_into(
     out: &mut Dehazed,
 ) {
     let n = w * h;
+    // Planes of another size are replaced by new ones cleared on every thread
+    // ([`cleared_plane`]): a serial clear of six 8 MB planes leaves the other core idle.
     let fit = |v: &mut Vec<f32>| {
         if v.len() != n {
-            v.clear();
-            v.resize(n, 0.0);
+            *v = cleared_plane(n);
         }
     };
     let Dehazed {

@@ -35,6 +35,15 @@ pub fn mono_image(w: usize, h: usize, name: &str, plane: Vec<f32>) -> Image {
     Image::from_planes(w, h, vec![(name.into(), plane)]).expect("one plane of w*h samples")
 }
 
+/// A plane of `n` zeros (`T::default()`), cleared by all of rayon's threads: a full-resolution
+/// output plane is 2–8 MB, and clearing it on one thread (what `vec![0.0; n]` does when the
+/// allocator reuses memory) leaves the other cores idle for a millisecond or more.
+pub fn cleared_plane<T: Copy + Default + Send + Sync>(n: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    v.par_extend(rayon::iter::repeat_n(T::default(), n));
+    v
+}
+
 /// Runs `op` compiled for the widest instruction set this CPU offers (AVX-512, x86-64-v4, or
 /// AVX2, x86-64-v3, where present) by `pulp`'s safe runtime dispatch, else as built (SSE2 on
 /// x86-64). `op`'s

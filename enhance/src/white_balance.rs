@@ -16,7 +16,7 @@
 
 use rayon::prelude::*;
 
-use crate::util::dispatch;
+use crate::util::{cleared_plane, dispatch};
 
 /// Per-channel gains `ē / e_c` for an illuminant estimate `e`.
 pub fn gains(e: [f64; 3]) -> [f32; 3] {
@@ -134,7 +134,7 @@ pub fn grey_world_u8(rgb: [&[u8]; 3]) -> ([Vec<u8>; 3], [f64; 3]) {
         .reduce(|| [0u64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]);
     let e = sums.map(|s| s as f64 / n as f64);
     let g = gains(e);
-    let mut out = [vec![0u8; n], vec![0u8; n], vec![0u8; n]];
+    let mut out = [(); 3].map(|_| cleared_plane::<u8>(n));
     for (c, o) in out.iter_mut().enumerate() {
         let lut: [u8; 256] = std::array::from_fn(|v| (v as f32 * g[c]).round().min(255.0) as u8);
         scale_bytes(rgb[c], o, &lut, fixed_point_gain(&lut, g[c]));
