@@ -52,7 +52,7 @@ fn hazy() -> [Vec<f32>; 3] {
     let j = natural_texture(W, H, 0.35, 1);
     let t = smooth_field(W, H, 400.0, 0.3, 0.9, 2);
     let a = [0.8f32, 0.85, 0.9];
-    [0, 1, 2].map(|c| (0..W * H).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect())
+    turbid_enhance::synth::hazy(&j, &t, a)
 }
 
 fn benches(c: &mut Criterion) {

@@ -63,7 +63,7 @@ fn main() {
     let j = natural_texture(W, H, 0.35, 1);
     let t = smooth_field(W, H, 400.0, 0.3, 0.9, 2);
     let a = [0.8f32, 0.85, 0.9];
-    let img: [Vec<f32>; 3] = [0, 1, 2].map(|c| (0..W * H).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect());
+    let img = turbid_enhance::synth::hazy(&j, &t, a);
     let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
     println!("threads {}", rayon::current_num_threads());
     // TIMING_K=0 runs only the set-up (for instruction counts: callgrind with K=1 minus K=0

@@ -674,7 +674,7 @@ impl pulp::WithSimd for Recovery<'_> {
 mod tests {
     use super::*;
     use crate::min_filter::min_filter_naive;
-    use crate::synth::{natural_texture, psnr, smooth_field};
+    use crate::synth::{hazy, natural_texture, psnr, smooth_field};
 
     #[test]
     fn dark_channel_is_the_min_over_channels_and_patch() {
@@ -711,9 +711,7 @@ mod tests {
                 t[y * w + x] = 0.0;
             }
         }
-        let img: Vec<Vec<f32>> = (0..3)
-            .map(|c| (0..w * h).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect())
-            .collect();
+        let img = hazy(&j, &t, a);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         for (guide, gf_subsample) in [(Guide::Color, 4), (Guide::Gray, 4), (Guide::Color, 1), (Guide::Gray, 1)] {
             let p = DehazeParams {
@@ -874,9 +872,7 @@ mod tests {
         let j = natural_texture(w, h, 0.35, 7);
         let t = smooth_field(w, h, 150.0, 0.3, 0.9, 8);
         let a = [0.80f32, 0.85, 0.90];
-        let img: Vec<Vec<f32>> = (0..3)
-            .map(|c| (0..w * h).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect())
-            .collect();
+        let img = hazy(&j, &t, a);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         for guide in [Guide::Color, Guide::Gray] {
             let run = |s| {
@@ -908,9 +904,7 @@ mod tests {
         let j = natural_texture(w, h, 0.35, 9);
         let t = smooth_field(w, h, 100.0, 0.3, 0.9, 10);
         let a = [0.80f32, 0.85, 0.90];
-        let img: Vec<Vec<f32>> = (0..3)
-            .map(|c| (0..w * h).map(|i| j[c][i] * t[i] + a[c] * (1.0 - t[i])).collect())
-            .collect();
+        let img = hazy(&j, &t, a);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         let bits = |d: &Dehazed| -> Vec<u32> {
             d.image

@@ -129,6 +129,17 @@ pub fn smooth_field(w: usize, h: usize, cell: f32, lo: f32, hi: f32, seed: u64) 
         .collect()
 }
 
+/// The haze formation model I = J·t + A·(1 − t) (He et al. 2009, Eq. 1) of the planes `j`, the
+/// transmission `t` and the veiling light `a`: a hazy image whose J, t and A are known.
+pub fn hazy(j: &[Vec<f32>; 3], t: &[f32], a: [f32; 3]) -> [Vec<f32>; 3] {
+    [0, 1, 2].map(|c| {
+        j[c].iter()
+            .zip(t)
+            .map(|(&jc, &ti)| jc * ti + a[c] * (1.0 - ti))
+            .collect()
+    })
+}
+
 /// PSNR in dB between two sets of planes, for a peak of `peak`.
 pub fn psnr(a: &[&[f32]], b: &[&[f32]], peak: f32) -> f64 {
     let mut se = 0.0f64;
