@@ -676,6 +676,14 @@ mod tests {
     use crate::min_filter::min_filter_naive;
     use crate::synth::{hazy, natural_texture, psnr, smooth_field};
 
+    /// A hazy image of the fixture texture (seed `seed`) under a smooth transmission in [0.3, 0.9]
+    /// of cells `cell` pixels wide (seed `seed + 1`), and its veiling light.
+    fn hazy_fixture(w: usize, h: usize, cell: f32, seed: u64) -> ([Vec<f32>; 3], [f32; 3]) {
+        let a = [0.80f32, 0.85, 0.90];
+        let j = natural_texture(w, h, 0.35, seed);
+        (hazy(&j, &smooth_field(w, h, cell, 0.3, 0.9, seed + 1), a), a)
+    }
+
     #[test]
     fn dark_channel_is_the_min_over_channels_and_patch() {
         let (w, h) = (30, 20);
@@ -869,10 +877,7 @@ mod tests {
     #[test]
     fn fast_guided_refinement_stays_close_to_the_exact_one() {
         let (w, h) = (640, 360);
-        let j = natural_texture(w, h, 0.35, 7);
-        let t = smooth_field(w, h, 150.0, 0.3, 0.9, 8);
-        let a = [0.80f32, 0.85, 0.90];
-        let img = hazy(&j, &t, a);
+        let (img, a) = hazy_fixture(w, h, 150.0, 7);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         for guide in [Guide::Color, Guide::Gray] {
             let run = |s| {
@@ -901,10 +906,7 @@ mod tests {
     #[test]
     fn dehaze_is_identical_for_any_thread_count_and_into_reused_planes() {
         let (w, h) = (333, 251);
-        let j = natural_texture(w, h, 0.35, 9);
-        let t = smooth_field(w, h, 100.0, 0.3, 0.9, 10);
-        let a = [0.80f32, 0.85, 0.90];
-        let img = hazy(&j, &t, a);
+        let (img, a) = hazy_fixture(w, h, 100.0, 9);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         let bits = |d: &Dehazed| -> Vec<u32> {
             d.image
