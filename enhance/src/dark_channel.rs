@@ -906,7 +906,7 @@ mod tests {
     #[test]
     fn dehaze_is_identical_for_any_thread_count_and_into_reused_planes() {
         let (w, h) = (333, 251);
-        let (img, a) = hazy_fixture(w, h, 100.0, 9);
+        let (img, _) = hazy_fixture(w, h, 100.0, 9);
         let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
         let bits = |d: &Dehazed| -> Vec<u32> {
             d.image
