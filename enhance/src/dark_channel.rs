@@ -900,6 +900,49 @@ mod tests {
         }
     }
 
+    /// A render's firefly (one pixel of 4600 among values near 1, as Jerlov 9C at 8 spp gives)
+    /// must not turn the refined transmission into NaN: in f32 the guide's covariance loses its
+    /// small eigenvalues in that window, and an unguarded 3×3 solve spread ∞ − ∞ through the
+    /// box filter's running sums (two thirds of a 160×120 frame came out NaN). Every guide,
+    /// prior and subsampling: every output finite, t in [0, 1].
+    #[test]
+    fn a_firefly_leaves_every_output_finite() {
+        let (w, h) = (160, 120);
+        let [mut r, mut g, mut b] = natural_texture(w, h, 0.05, 11);
+        for (i, c) in [&mut r, &mut g, &mut b].into_iter().enumerate() {
+            for v in c.iter_mut() {
+                // A dark, nearly flat scene with some negative noise, as renders have.
+                *v = 0.02 + 0.01 * (*v - 0.05) - if i == 0 { 0.003 } else { 0.0 };
+            }
+        }
+        for &(x, y) in &[(98, 14), (3, 60), (159, 119)] {
+            r[y * w + x] = 4601.6;
+            g[y * w + x] = 1.29;
+            b[y * w + x] = 4310.9;
+        }
+        let rgb = [r.as_slice(), g.as_slice(), b.as_slice()];
+        for guide in [Guide::Color, Guide::Gray] {
+            for s in [1, 4] {
+                for prior in [Prior::Dark, Prior::Underwater, Prior::Red] {
+                    let p = DehazeParams {
+                        guide,
+                        gf_subsample: s,
+                        ..Default::default()
+                    };
+                    let d = dehaze(rgb, w, h, prior, &p, None);
+                    let bad = d.transmission.iter().filter(|t| !(**t >= 0.0 && **t <= 1.0)).count();
+                    assert_eq!(bad, 0, "{guide:?} s={s} {prior:?}: {bad} samples of t not in [0, 1]");
+                    for c in &d.image {
+                        assert!(
+                            c.iter().all(|v| v.is_finite()),
+                            "{guide:?} s={s} {prior:?}: J not finite"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     /// Every output plane is the same bit for bit at any thread count (the bands of the passes
     /// depend on it), for both guides, the fast and the exact refinement; and `dehaze_into` on
     /// planes of another call (of another size first) gives what `dehaze` gives.

@@ -77,7 +77,10 @@ where
             for x in 0..w {
                 let var = mii[x] - mi[x] * mi[x];
                 let cov = mip[x] - mi[x] * mp[x];
-                let av = cov / (var + eps);
+                // var + ε > 0 in exact arithmetic; f32 cancellation of a huge mean can break it
+                // (see the colour form): fall back to a = 0, b = p̄.
+                let av = if var + eps > 0.0 { cov / (var + eps) } else { 0.0 };
+                let av = if av.is_finite() { av } else { 0.0 };
                 ao[x] = av;
                 bo[x] = mp[x] - av * mi[x];
             }
@@ -196,9 +199,17 @@ where
                 let i22 = srr * sgg - srg * srg;
                 let det = srr * i00 + srg * i01 + srb * i02;
                 let inv = 1.0 / det;
-                let a0 = (i00 * cr + i01 * cg + i02 * cb) * inv;
-                let a1 = (i01 * cr + i11 * cg + i12 * cb) * inv;
-                let a2 = (i02 * cr + i12 * cg + i22 * cb) * inv;
+                let mut a0 = (i00 * cr + i01 * cg + i02 * cb) * inv;
+                let mut a1 = (i01 * cr + i11 * cg + i12 * cb) * inv;
+                let mut a2 = (i02 * cr + i12 * cg + i22 * cb) * inv;
+                // Σ + εI is positive definite, so det > 0 in exact arithmetic; with a guide of
+                // very unequal values in one window (a firefly of 10⁴ among values near 1) the
+                // f32 means lose the small eigenvalues and det can reach 0 or below. Such a
+                // window falls back to a = 0, b = p̄ (the solution for ε → ∞) instead of
+                // spreading ∞ and NaN through the second box filter's running sums.
+                if !(det > 0.0 && (a0 + a1 + a2).is_finite()) {
+                    (a0, a1, a2) = (0.0, 0.0, 0.0);
+                }
                 o0[x] = a0;
                 o1[x] = a1;
                 o2[x] = a2;
