@@ -31,7 +31,10 @@
 //! instructions per path. One-sample MIS between the two strategies
 //! ([`MediumNee::OneSample`]: one shadow ray instead of two, 10 % fewer instructions) has the same
 //! expectation but lost at equal time on both spot scenes (figures in `tools/mitsuba/README.md`),
-//! so it is an option only. Russian roulette after `rr_depth` vertices.
+//! so it is an option only. The equiangular angle is drawn uniformly (Kulla & Fajardo) with
+//! probability 1/4 and else from the phase function ([`crate::phase_equiangular`]), whose
+//! density ∝ p(θ)/r² also cancels the forward peak of water's particle phase functions toward a
+//! lamp ahead of the segment. Russian roulette after `rr_depth` vertices.
 //!
 //! Forward glow: in a forward-scattering medium a diffuse surface is lit not only by a point,
 //! spot or directional light itself but by the light's forward-scattered halo, which arrives
@@ -40,9 +43,14 @@
 //! these surface → medium → light paths are the fireflies of underwater renders. At a diffuse
 //! vertex in scattering water the bounce direction is therefore drawn from a one-sample mixture
 //! (Veach 1997 §9.2.4, balance heuristic): with probability 1 − q cosine-weighted, with
-//! probability q from a Henyey–Greenstein lobe (g = [`GLOW_LOBE_G`]) about the direction toward
-//! one delta light chosen uniformly; the path weight is f cos / p_mix, so the estimator stays
-//! unbiased for any lobe, and p_mix is also the BSDF pdf in the MIS of area-light hits.
+//! probability q from a lobe about the direction toward one delta light chosen uniformly; the
+//! path weight is f cos / p_mix, so the estimator stays unbiased for any lobe, and p_mix is also
+//! the BSDF pdf in the MIS of area-light hits. For point and spot lights the lobe has the glow's
+//! own shape, a density ∝ Q(ψ)/sin ψ with Q(ψ) = ∫_ψ^π p dθ ([`PointGlowLobe`]): the glow is
+//! singular like 1/ψ toward the lamp, and with Fournier–Forand particles most of it lies within a
+//! milliradian. For directional lights and the sun it is a Henyey–Greenstein lobe (g =
+//! [`GLOW_LOBE_G`]). On a lamp-lit sandy plain in Jerlov 3C water (FF particles) the two lobes
+//! together took the brightest pixel of a 32-spp frame from 917 to 32 (median 0.47).
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
@@ -57,10 +65,11 @@ use crate::light::{Light, cone_interval};
 use crate::material::{Material, fresnel_dielectric, reflect, refract};
 use crate::medium::MediumCoefficients;
 use crate::phase::{direction_around, henyey_greenstein, sample_henyey_greenstein_cos};
+use crate::phase_equiangular::{DEFAULT_UNIFORM_FRACTION, PhaseEquiangular, PointGlowLobe, ScatterAngleDensity};
 use crate::rgb_spectrum::RgbBasis;
 use crate::rng::Sampler;
 use crate::sampling::{
-    Equiangular, Frame, TruncatedExponential, cosine_hemisphere, free_flight_pdf_from_transmittance, power_heuristic,
+    Frame, TruncatedExponential, cosine_hemisphere, free_flight_pdf_from_transmittance, power_heuristic,
     sample_free_flight,
 };
 use crate::scene::Scene;
@@ -74,38 +83,62 @@ pub const GLOW_LOBE_G: f32 = 0.85;
 /// Probability of sampling the glow lobe instead of the cosine distribution, when there is one.
 pub const GLOW_LOBE_PROBABILITY: f32 = 0.5;
 
-/// The bounce distribution of a diffuse vertex: cosine-weighted about the shading normal, mixed
-/// with a Henyey–Greenstein lobe about `axis` when `axis` is given.
+/// The lobe mixed with cosine sampling at a diffuse vertex in scattering water, about the
+/// direction toward one light.
 #[derive(Clone, Copy, Debug)]
-struct DiffuseSampling {
-    axis: Option<Vec3>,
+enum GlowLobe<'a> {
+    /// No lobe: cosine sampling only.
+    None,
+    /// A Henyey–Greenstein lobe (g = [`GLOW_LOBE_G`]) about the axis: directional lights and the sun.
+    HenyeyGreenstein(Vec3),
+    /// The shape of a point or spot light's glow ([`PointGlowLobe`]) about the axis.
+    Point(Vec3, &'a PointGlowLobe),
 }
 
-impl DiffuseSampling {
+/// The bounce distribution of a diffuse vertex: cosine-weighted about the shading normal, mixed
+/// with a [`GlowLobe`] when there is one.
+#[derive(Clone, Copy, Debug)]
+struct DiffuseSampling<'a> {
+    lobe: GlowLobe<'a>,
+}
+
+impl DiffuseSampling<'_> {
     /// Solid-angle pdf of `wi` (unit) for shading normal `ns`.
     #[inline]
     fn pdf(&self, ns: Vec3, wi: Vec3) -> f32 {
         let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
-        match self.axis {
-            None => cosine,
-            Some(a) => {
-                (1.0 - GLOW_LOBE_PROBABILITY) * cosine
-                    + GLOW_LOBE_PROBABILITY * henyey_greenstein(wi.dot(a), GLOW_LOBE_G)
-            }
-        }
+        let lobe = match self.lobe {
+            GlowLobe::None => return cosine,
+            GlowLobe::HenyeyGreenstein(a) => henyey_greenstein(wi.dot(a), GLOW_LOBE_G),
+            GlowLobe::Point(a, l) => l.pdf(a, wi),
+        };
+        (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe
     }
 
     /// A direction and its mixture pdf.
     #[inline]
     fn sample(&self, ns: Vec3, sampler: &mut Sampler) -> (Vec3, f32) {
         let u = sampler.next_2d();
-        let wi = match self.axis {
-            Some(a) if sampler.next_f32() < GLOW_LOBE_PROBABILITY => {
-                direction_around(a, sample_henyey_greenstein_cos(GLOW_LOBE_G, u.x), u.y)
+        if matches!(self.lobe, GlowLobe::None) || sampler.next_f32() >= GLOW_LOBE_PROBABILITY {
+            let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(u));
+            return (wi, self.pdf(ns, wi));
+        }
+        match self.lobe {
+            GlowLobe::Point(a, l) => {
+                // The lobe's pdf from the sampled angle (precise next to the axis).
+                let (wi, lobe) = l.sample(a, u);
+                let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
+                (
+                    wi,
+                    (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe,
+                )
             }
-            _ => Frame::from_normal(ns).to_world(cosine_hemisphere(u)),
-        };
-        (wi, self.pdf(ns, wi))
+            GlowLobe::HenyeyGreenstein(a) => {
+                let wi = direction_around(a, sample_henyey_greenstein_cos(GLOW_LOBE_G, u.x), u.y);
+                (wi, self.pdf(ns, wi))
+            }
+            GlowLobe::None => unreachable!("handled above"),
+        }
     }
 }
 
@@ -233,6 +266,13 @@ pub struct Integrator<'s> {
     medium_nee: MediumNee,
     /// Whether the equiangular interval toward a spot light is clipped to its outer cone.
     cone_clipping: bool,
+    /// The medium's phase function as a density over the scattering angle, for phase-weighted
+    /// equiangular sampling ([`PhaseEquiangular`]).
+    angle_density: ScatterAngleDensity,
+    /// The probability of plain (uniform-angle) equiangular sampling in that mixture.
+    equiangular_uniform_fraction: f32,
+    /// The glow lobe of point and spot lights at diffuse vertices.
+    point_glow: PointGlowLobe,
 }
 
 /// How next-event estimation on a medium segment combines the distance-sampled point with an
@@ -264,6 +304,8 @@ impl<'s> Integrator<'s> {
     /// An integrator for `scene`.
     pub fn new(scene: &'s Scene, settings: IntegratorSettings) -> Self {
         let n = scene.light_entries();
+        let angle_density = ScatterAngleDensity::new(&scene.medium.phase);
+        let point_glow = PointGlowLobe::new(&angle_density);
         Self {
             scene,
             settings,
@@ -280,7 +322,19 @@ impl<'s> Integrator<'s> {
                 .collect(),
             medium_nee: DEFAULT_MEDIUM_NEE,
             cone_clipping: true,
+            angle_density,
+            equiangular_uniform_fraction: DEFAULT_UNIFORM_FRACTION,
+            point_glow,
         }
+    }
+
+    /// The same integrator whose equiangular samples toward point and spot lights draw the
+    /// scattering angle uniformly with probability `fraction` and from the phase function
+    /// otherwise ([`PhaseEquiangular`]; default [`DEFAULT_UNIFORM_FRACTION`]; 1 is plain
+    /// equiangular sampling): the same expectation; for tests and benchmarks.
+    pub fn with_equiangular_uniform_fraction(mut self, fraction: f32) -> Self {
+        self.equiangular_uniform_fraction = fraction.clamp(0.0, 1.0);
+        self
     }
 
     /// The same integrator with medium next-event estimation `medium_nee` (default
@@ -308,22 +362,30 @@ impl<'s> Integrator<'s> {
 
     /// The bounce distribution at a diffuse surface point `x`.
     #[inline]
-    fn diffuse_sampling(&self, x: Vec3, ctx: &mut PathContext) -> DiffuseSampling {
+    fn diffuse_sampling(&self, x: Vec3, ctx: &mut PathContext) -> DiffuseSampling<'_> {
         let n = self.glow_lights.len() + usize::from(self.glow_sun);
+        let none = DiffuseSampling { lobe: GlowLobe::None };
         if n == 0 || ctx.in_clear || !ctx.coeffs.scatters() {
-            return DiffuseSampling { axis: None };
+            return none;
         }
         let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
         let Some(&pick) = self.glow_lights.get(k) else {
             // The sun: its beam refracted into the water.
-            let axis = self.scene.sun_sky.as_ref().map(|ss| -ss.beam_dir);
-            return DiffuseSampling { axis };
+            return match &self.scene.sun_sky {
+                Some(ss) => DiffuseSampling {
+                    lobe: GlowLobe::HenyeyGreenstein(-ss.beam_dir),
+                },
+                None => none,
+            };
         };
-        let axis = match &self.scene.lights[pick] {
-            Light::Point { position, .. } | Light::Spot { position, .. } => (*position - x).try_normalize(),
-            Light::Directional { direction, .. } => Some(-*direction),
+        let lobe = match &self.scene.lights[pick] {
+            Light::Point { position, .. } | Light::Spot { position, .. } => match (*position - x).try_normalize() {
+                Some(a) => GlowLobe::Point(a, &self.point_glow),
+                None => GlowLobe::None,
+            },
+            Light::Directional { direction, .. } => GlowLobe::HenyeyGreenstein(-*direction),
         };
-        DiffuseSampling { axis }
+        DiffuseSampling { lobe }
     }
 
     /// The settings.
@@ -638,10 +700,19 @@ impl<'s> Integrator<'s> {
         }
         let last = depth >= self.settings.max_depth;
         let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let equiangular_on = |a: f32, b: f32, light: Vec3| {
+            PhaseEquiangular::new(
+                origin,
+                dir,
+                light,
+                a,
+                b,
+                &self.angle_density,
+                self.equiangular_uniform_fraction,
+            )
+        };
         let equiangular = match scene.lights.get(pick) {
-            Some(Light::Point { position, .. }) if self.settings.equiangular => {
-                Equiangular::new(origin, dir, *position, 0.0, t_seg)
-            }
+            Some(Light::Point { position, .. }) if self.settings.equiangular => equiangular_on(0.0, t_seg, *position),
             Some(Light::Spot {
                 position,
                 axis,
@@ -653,9 +724,9 @@ impl<'s> Integrator<'s> {
                     let Some((a, b)) = cone_interval(origin, dir, *position, *axis, *cos_outer, 0.0, t_seg) else {
                         return Vec4::ZERO;
                     };
-                    Equiangular::new(origin, dir, *position, a, b)
+                    equiangular_on(a, b, *position)
                 } else {
-                    Equiangular::new(origin, dir, *position, 0.0, t_seg)
+                    equiangular_on(0.0, t_seg, *position)
                 }
             }
             _ => None,

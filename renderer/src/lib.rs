@@ -33,6 +33,7 @@ pub mod mesh;
 pub mod noise;
 pub mod output;
 pub mod phase;
+pub mod phase_equiangular;
 pub mod render;
 pub mod rgb_spectrum;
 pub mod rng;

@@ -275,7 +275,7 @@ impl Equiangular {
 /// and π/2, then an odd degree-9 polynomial; relative error below 2⁻²¹. Equiangular sampling's
 /// angles (libm's `atanf` is a call and several times slower).
 #[inline]
-fn atan(x: f32) -> f32 {
+pub(crate) fn atan(x: f32) -> f32 {
     use std::f32::consts::FRAC_PI_4;
     let a = x.abs();
     let (base, r) = if a > 2.414_213_6 {

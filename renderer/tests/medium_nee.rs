@@ -1,8 +1,10 @@
 //! Medium next-event estimation toward spot lights: every strategy (distance-sampled and
 //! equiangular NEE with the power heuristic, one-sample MIS between them, equiangular only, the
-//! equiangular interval clipped to the spot's cone or not) has the same expectation.
+//! equiangular interval clipped to the spot's cone or not, the equiangular angle drawn uniformly
+//! or from the phase function) has the same expectation.
 //!
-//! Single scattering is compared with an f64 quadrature of its definition; multiple scattering
+//! Single scattering is compared with an f64 quadrature of its definition (also with a
+//! forward-peaked Fournier–Forand phase function on a ray heading at the lamp); multiple scattering
 //! over a diffuse floor with the previous estimator (both strategies on the whole segment). Fixed
 //! seeds; agreement within 4 standard errors.
 
@@ -16,7 +18,8 @@ use turbid_render::light::Light;
 use turbid_render::material::Material;
 use turbid_render::medium::HomogeneousMedium;
 use turbid_render::mesh::TriangleMesh;
-use turbid_render::phase::{PhaseFunction, henyey_greenstein};
+use turbid_render::phase::{FournierForand, PhaseFunction, ScatterAngle, henyey_greenstein};
+use turbid_render::phase_equiangular::DEFAULT_UNIFORM_FRACTION;
 use turbid_render::rng::Sampler;
 use turbid_render::scene::Scene;
 use turbid_render::spectrum::{SampledWavelengths, Spectrum};
@@ -30,6 +33,25 @@ const INTENSITY: f32 = 5.0;
 /// A spot at `c` with its axis along `axis`, inner and outer half-angles in degrees, in a
 /// homogeneous grey medium; a diffuse floor at z = `floor` if given.
 fn spot_scene(c: Vec3, axis: Vec3, inner_deg: f32, outer_deg: f32, floor: Option<f32>) -> Scene {
+    spot_scene_with(
+        c,
+        axis,
+        inner_deg,
+        outer_deg,
+        floor,
+        PhaseFunction::HenyeyGreenstein { g: G },
+    )
+}
+
+/// [`spot_scene`] with another phase function.
+fn spot_scene_with(
+    c: Vec3,
+    axis: Vec3,
+    inner_deg: f32,
+    outer_deg: f32,
+    floor: Option<f32>,
+    phase: PhaseFunction,
+) -> Scene {
     let cam = Camera::pinhole_from_fov(8, 8, 0.5f64.to_radians()).unwrap();
     let pose = Pose::look_at(DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0), DVec3::Y).unwrap();
     let meshes = floor.map_or_else(Vec::new, |z| vec![TriangleMesh::rectangle(0.0, 0.0, z, 20.0, 20.0, 0)]);
@@ -50,7 +72,7 @@ fn spot_scene(c: Vec3, axis: Vec3, inner_deg: f32, outer_deg: f32, floor: Option
         HomogeneousMedium {
             sigma_a: Spectrum::constant(SIGMA_A),
             sigma_s: Spectrum::constant(SIGMA_S),
-            phase: PhaseFunction::HenyeyGreenstein { g: G },
+            phase,
             surface_z: None,
         },
         cam,
@@ -71,6 +93,19 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 /// with I(ψ) the spot profile at the angle ψ from its axis, by the composite Simpson rule in the
 /// equiangular variable θ (t = Δ + D tan θ), 400 000 intervals.
 fn spot_single_scatter_quadrature(c: Vec3, axis: Vec3, inner_deg: f64, outer_deg: f64) -> f64 {
+    spot_single_scatter_quadrature_with(c, axis, inner_deg, outer_deg, |cos, _| {
+        henyey_greenstein(cos as f32, G) as f64
+    })
+}
+
+/// [`spot_single_scatter_quadrature`] with the phase function `p(cos θ, sin²(θ/2))`.
+fn spot_single_scatter_quadrature_with(
+    c: Vec3,
+    axis: Vec3,
+    inner_deg: f64,
+    outer_deg: f64,
+    phase: impl Fn(f64, f64) -> f64,
+) -> f64 {
     let (c, axis) = (c.as_dvec3(), axis.as_dvec3().normalize());
     let (sigma_t, sigma_s) = ((SIGMA_A + SIGMA_S) as f64, SIGMA_S as f64);
     let (cos_i, cos_o) = (inner_deg.to_radians().cos(), outer_deg.to_radians().cos());
@@ -85,8 +120,8 @@ fn spot_single_scatter_quadrature(c: Vec3, axis: Vec3, inner_deg: f64, outer_deg
         let t = delta + d * theta.tan();
         let to_light = c - t * dir;
         let r = to_light.length();
-        let cos = dir.dot(to_light / r);
-        let p = henyey_greenstein(cos as f32, G) as f64;
+        let w = to_light / r;
+        let p = phase(dir.dot(w), 0.25 * (w - dir).length_squared());
         let i = INTENSITY as f64 * smoothstep(cos_o, cos_i, axis.dot(-to_light / r));
         (-sigma_t * t).exp() * sigma_s * p * i * (-sigma_t * r).exp() / (r * r) * d / theta.cos().powi(2)
     };
@@ -115,21 +150,24 @@ fn estimate(integrator: &Integrator, n: u64, seed: u64) -> (f64, f64) {
     (mean, (var / n as f64).sqrt())
 }
 
-/// The strategies: (name, medium NEE, clipping to the cone).
-fn strategies() -> Vec<(&'static str, MediumNee, bool)> {
+/// The strategies: (name, medium NEE, clipping to the cone, equiangular uniform fraction).
+fn strategies() -> Vec<(&'static str, MediumNee, bool, f32)> {
     let one = |c: f32| MediumNee::OneSample {
         equiangular_probability: c,
     };
     vec![
-        ("both, whole segment", MediumNee::Both, false),
-        ("both, clipped", MediumNee::Both, true),
-        ("one-sample 0.5, clipped", one(0.5), true),
-        ("one-sample 0.5, whole segment", one(0.5), false),
-        ("equiangular only, clipped", one(1.0), true),
+        ("both, whole segment, plain equiangular", MediumNee::Both, false, 1.0),
+        ("both, clipped", MediumNee::Both, true, DEFAULT_UNIFORM_FRACTION),
+        ("both, clipped, plain equiangular", MediumNee::Both, true, 1.0),
+        ("both, clipped, phase-weighted only", MediumNee::Both, true, 0.0),
+        ("one-sample 0.5, clipped", one(0.5), true, DEFAULT_UNIFORM_FRACTION),
+        ("one-sample 0.5, whole segment", one(0.5), false, 1.0),
+        ("equiangular only, clipped", one(1.0), true, DEFAULT_UNIFORM_FRACTION),
+        ("equiangular only, phase-weighted only", one(1.0), true, 0.0),
     ]
 }
 
-fn integrator<'s>(scene: &'s Scene, max_depth: u32, nee: MediumNee, clipping: bool) -> Integrator<'s> {
+fn integrator<'s>(scene: &'s Scene, max_depth: u32, nee: MediumNee, clipping: bool, fraction: f32) -> Integrator<'s> {
     let i = Integrator::new(
         scene,
         IntegratorSettings {
@@ -139,6 +177,7 @@ fn integrator<'s>(scene: &'s Scene, max_depth: u32, nee: MediumNee, clipping: bo
         },
     )
     .with_medium_nee(nee)
+    .with_equiangular_uniform_fraction(fraction)
     .without_glow_sampling();
     if clipping { i } else { i.without_cone_clipping() }
 }
@@ -159,8 +198,8 @@ fn single_scattering_of_spot_lights_matches_quadrature_with_every_strategy() {
     for (k, (c, axis, inner, outer)) in spots().into_iter().enumerate() {
         let scene = spot_scene(c, axis, inner, outer, None);
         let expected = spot_single_scatter_quadrature(c, axis, inner as f64, outer as f64);
-        for (name, nee, clipping) in strategies() {
-            let (mean, se) = estimate(&integrator(&scene, 1, nee, clipping), 200_000, 20 + k as u64);
+        for (name, nee, clipping, fraction) in strategies() {
+            let (mean, se) = estimate(&integrator(&scene, 1, nee, clipping, fraction), 200_000, 20 + k as u64);
             assert!(
                 (mean - expected).abs() < 4.0 * se,
                 "spot {k}, {name}: {mean} vs quadrature {expected} (4 se = {})",
@@ -180,9 +219,14 @@ fn multiple_scattering_over_a_floor_has_the_same_mean_with_every_strategy() {
     for (k, (c, axis, inner, outer)) in spots().into_iter().enumerate().take(2) {
         let scene = spot_scene(c, axis, inner, outer, Some(3.0));
         let all = strategies();
-        let (reference_mean, reference_se) = estimate(&integrator(&scene, 4, all[0].1, all[0].2), 200_000, 40);
-        for (name, nee, clipping) in &all[1..] {
-            let (mean, se) = estimate(&integrator(&scene, 4, *nee, *clipping), 200_000, 41 + k as u64);
+        let (reference_mean, reference_se) =
+            estimate(&integrator(&scene, 4, all[0].1, all[0].2, all[0].3), 200_000, 40);
+        for (name, nee, clipping, fraction) in &all[1..] {
+            let (mean, se) = estimate(
+                &integrator(&scene, 4, *nee, *clipping, *fraction),
+                200_000,
+                41 + k as u64,
+            );
             let tolerance = 4.0 * (se * se + reference_se * reference_se).sqrt();
             assert!(
                 (mean - reference_mean).abs() < tolerance,
@@ -198,10 +242,43 @@ fn clipping_to_a_hard_edged_cone_lowers_the_variance() {
     // The narrow hard-edged beam crosses 0.5 m of a ray that the light sees over ±60°: clipped,
     // every equiangular sample is lit; the standard error falls at least by a third.
     let scene = spot_scene(Vec3::new(0.8, 0.0, 1.0), Vec3::new(-1.0, 0.0, 0.6), 15.0, 15.0, None);
-    let se = |clipping| estimate(&integrator(&scene, 1, MediumNee::Both, clipping), 100_000, 60).1;
+    let se = |clipping| estimate(&integrator(&scene, 1, MediumNee::Both, clipping, 1.0), 100_000, 60).1;
     let (clipped, whole) = (se(true), se(false));
     assert!(
         clipped < 0.67 * whole,
         "standard error clipped {clipped}, whole segment {whole}"
+    );
+}
+
+#[test]
+fn phase_weighted_equiangular_sampling_matches_quadrature_in_forward_peaked_water() {
+    // A wide spot 1 m ahead and 2 cm beside the camera ray, shining back at the camera, in water
+    // with Fournier–Forand particles (B = 0.0183, 10⁵ sr⁻¹ near forward): before the lamp the
+    // ray sees it at a few degrees, inside the forward peak. Every fraction of the mixture matches
+    // the quadrature within 4 standard errors, and the phase-weighted mixture (the default) has
+    // less than half the standard error of plain equiangular sampling.
+    let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
+    let phase = PhaseFunction::FournierForand(ff);
+    let (c, axis) = (Vec3::new(0.0, 0.02, 1.0), Vec3::new(0.0, -0.02, -1.0));
+    let scene = spot_scene_with(c, axis, 60.0, 60.0, None, phase.clone());
+    let expected = spot_single_scatter_quadrature_with(c, axis, 60.0, 60.0, |cos, sin2_half| {
+        phase.eval_achromatic(ScatterAngle {
+            cos: cos as f32,
+            sin2_half: sin2_half as f32,
+        }) as f64
+    });
+    let mut se_of = Vec::new();
+    for fraction in [1.0, DEFAULT_UNIFORM_FRACTION, 0.0] {
+        let (mean, se) = estimate(&integrator(&scene, 1, MediumNee::Both, true, fraction), 200_000, 70);
+        assert!(
+            (mean - expected).abs() < 4.0 * se,
+            "fraction {fraction}: {mean} vs quadrature {expected} (4 se = {})",
+            4.0 * se
+        );
+        se_of.push(se / expected);
+    }
+    assert!(
+        se_of[1] < 0.5 * se_of[0],
+        "relative standard errors (plain, default, phase only): {se_of:?}"
     );
 }

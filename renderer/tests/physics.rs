@@ -13,7 +13,7 @@ use turbid_render::light::{Emission, Light};
 use turbid_render::material::Material;
 use turbid_render::medium::HomogeneousMedium;
 use turbid_render::mesh::TriangleMesh;
-use turbid_render::phase::{PhaseFunction, henyey_greenstein};
+use turbid_render::phase::{FournierForand, PhaseFunction, henyey_greenstein};
 use turbid_render::rng::Sampler;
 use turbid_render::scene::Scene;
 use turbid_render::spectrum::{SampledWavelengths, Spectrum};
@@ -325,8 +325,17 @@ fn delta_lights_beside_area_lights_and_glow_sampling_keep_the_furnace_exact() {
     // NEE and emitter-hit MIS weights must both use the light's selection probability (they did
     // not, and this read 2.100 ± 0.003). (2) The delta lights switch on the forward-glow lobe at
     // every diffuse bounce, which must change the variance, not the answer.
-    for (k, (extra, glow)) in [(false, true), (true, false), (true, true)].into_iter().enumerate() {
-        let mut scene = furnace_scene(0.5, medium(0.0, 0.8, PhaseFunction::HenyeyGreenstein { g: 0.9 }));
+    // (3) The same with Fournier–Forand particles (B = 0.0183), whose point-light glow lobe
+    // (`PointGlowLobe`) puts much of its mass within a milliradian of the light.
+    let ff = PhaseFunction::FournierForand(FournierForand::from_backscatter_fraction(0.0183).unwrap());
+    let cases = [
+        (false, true, PhaseFunction::HenyeyGreenstein { g: 0.9 }),
+        (true, false, PhaseFunction::HenyeyGreenstein { g: 0.9 }),
+        (true, true, PhaseFunction::HenyeyGreenstein { g: 0.9 }),
+        (true, true, ff),
+    ];
+    for (k, (extra, glow, phase)) in cases.into_iter().enumerate() {
+        let mut scene = furnace_scene(0.5, medium(0.0, 0.8, phase));
         if extra {
             scene.lights.push(Light::Point {
                 position: Vec3::new(0.5, -0.3, 0.2),

@@ -1,0 +1,558 @@
+//! Equiangular sampling weighted by the phase function: a distance along a medium segment for
+//! next-event estimation toward a point or spot light, drawn with a density proportional to
+//! p(θ)/r² instead of 1/r² alone.
+//!
+//! Single scattering of a point light of intensity I at L into a ray x(t) = o + t ω, t ∈ [a, b]:
+//!
+//!   L_s = ∫ σ_s T(t) p(θ(t)) I T(r(t)) / r(t)² dt,
+//!
+//! with θ(t) the scattering angle between ω and the direction from x(t) to L, and r = |L − x(t)|.
+//! With Δ the foot of L on the ray and D its distance from the ray, cot θ = (Δ − t)/D, so
+//! dθ/dt = D/r². Equiangular sampling (Kulla & Fajardo 2012, "Importance Sampling Techniques for
+//! Path Tracing in Participating Media", EGSR) draws θ uniformly on [θ_a, θ_b]: its density
+//! p(t) = D/((θ_b − θ_a) r²) cancels the 1/r² but leaves p(θ) in the weight. Water's particle
+//! phase functions are forward peaked (Fournier–Forand with B = 0.018 reaches about 10⁵ sr⁻¹
+//! within 0.1° of forward, against a mean of 1/(4π)), so a segment that heads toward the lamp — a
+//! ray leaving the seafloor back toward a camera-mounted light — gets weights 10⁵ times their
+//! mean: the fireflies of turbid-water renders.
+//!
+//! Drawing θ instead from a density q(θ) ∝ p(θ) on [θ_a, θ_b] (the same change of variables, with
+//! the phase function as the angular density; cf. the angular parametrisation of Georgiev et al.
+//! 2013, "Joint Importance Sampling of Low-Order Volumetric Scattering", ACM TOG 32(6)) gives
+//!
+//!   p(t) = q(θ(t)) D / (Q r²),  Q = ∫_{θ_a}^{θ_b} q dθ,
+//!
+//! which cancels both factors. q is tabulated once per scene ([`ScatterAngleDensity`]: cells
+//! regular in √θ, so that they are 10⁻⁵ rad wide in the forward peak; each holds the phase
+//! function's mean over the cell, at 550 nm for the spectral water mixture). Where the phase
+//! function differs from q (other wavelengths of the mixture, the spot's falloff, the
+//! transmittances), a defensive mixture keeps the weight bounded: with probability
+//! `uniform_fraction` θ is drawn uniformly as in plain equiangular sampling, and the density is the
+//! mixture's. A fraction of 1 is plain equiangular sampling.
+//!
+//! The same integral says from which directions a diffuse surface at x, at distance R from the
+//! light, receives the light's forward-scattered glow. A ray from x at angle ψ to the direction
+//! of the light passes it at D = R sin ψ, and θ runs from ψ (at x) to π, so without attenuation
+//!
+//!   L_glow(ψ) = σ_s I Q(ψ) / (R sin ψ),  Q(ψ) = ∫_ψ^π p(θ) dθ,
+//!
+//! singular like 1/ψ toward the light, and more so where the phase function is peaked.
+//! [`PointGlowLobe`] samples directions with a solid-angle density ∝ Q(ψ)/sin ψ (a density ∝ Q(ψ)
+//! in ψ), so that L_glow/pdf is bounded by 1/R; the integrator mixes it with cosine sampling at
+//! diffuse vertices in scattering water.
+
+use std::f32::consts::{FRAC_PI_2, PI};
+
+use glam::{Vec2, Vec3};
+
+use crate::phase::{PhaseFunction, PolarSample, ScatterAngle, direction_around_polar};
+use crate::sampling::atan;
+
+/// Cells of [`ScatterAngleDensity`].
+const CELLS: usize = 2048;
+
+/// The default probability of the uniform (plain equiangular) component.
+pub const DEFAULT_UNIFORM_FRACTION: f32 = 0.25;
+
+/// A phase function as a piecewise-constant density over the scattering angle θ ∈ [0, π] (per
+/// radian, not per steradian: no sin θ factor), with its running integral for inversion. Cell k
+/// covers θ ∈ [π (k/K)², π ((k+1)/K)²].
+#[derive(Clone, Debug)]
+pub struct ScatterAngleDensity {
+    /// The mean of p(θ) over each cell.
+    q: Vec<f32>,
+    /// ∫₀^{θ_k} q dθ at each cell edge (K + 1 values).
+    cdf: Vec<f64>,
+}
+
+/// θ at cell edge `k`.
+#[inline]
+fn edge(k: usize) -> f64 {
+    let s = k as f64 / CELLS as f64;
+    std::f64::consts::PI * s * s
+}
+
+/// The cell holding θ.
+#[inline]
+fn cell(theta: f32) -> usize {
+    (((theta * (1.0 / PI)).max(0.0).sqrt() * CELLS as f32) as usize).min(CELLS - 1)
+}
+
+impl ScatterAngleDensity {
+    /// The density of `phase` (at 550 nm for the water mixture: [`PhaseFunction::eval_achromatic`]).
+    pub fn new(phase: &PhaseFunction) -> Self {
+        Self::from_fn(|a| phase.eval_achromatic(a))
+    }
+
+    /// The density of a phase function given as a function of the scattering angle. Each cell's
+    /// mean is an 8-point Gauss–Legendre quadrature over the cell.
+    pub fn from_fn(p: impl Fn(ScatterAngle) -> f32) -> Self {
+        // Gauss–Legendre nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
+        const X: [f64; 4] = [
+            0.183_434_642_495_650,
+            0.525_532_409_916_329,
+            0.796_666_477_413_627,
+            0.960_289_856_497_536,
+        ];
+        const W: [f64; 4] = [
+            0.362_683_783_378_362,
+            0.313_706_645_877_887,
+            0.222_381_034_453_374,
+            0.101_228_536_290_376,
+        ];
+        let mut q = Vec::with_capacity(CELLS);
+        let mut cdf = Vec::with_capacity(CELLS + 1);
+        cdf.push(0.0);
+        for k in 0..CELLS {
+            let (lo, hi) = (edge(k), edge(k + 1));
+            let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            let at = |theta: f64| {
+                let s = (0.5 * theta).sin();
+                let a = ScatterAngle {
+                    cos: theta.cos() as f32,
+                    sin2_half: (s * s) as f32,
+                };
+                f64::from(p(a).max(0.0))
+            };
+            let mean = X
+                .iter()
+                .zip(W)
+                .map(|(&x, w)| w * (at(mid - half * x) + at(mid + half * x)))
+                .sum::<f64>()
+                * 0.5;
+            q.push(mean as f32);
+            cdf.push(cdf[k] + mean * (hi - lo));
+        }
+        Self { q, cdf }
+    }
+
+    /// q(θ) per radian.
+    #[inline]
+    pub fn density(&self, theta: f32) -> f32 {
+        self.q[cell(theta)]
+    }
+
+    /// ∫₀^θ q dθ'.
+    #[inline]
+    pub fn integral(&self, theta: f32) -> f64 {
+        let k = cell(theta);
+        self.cdf[k] + f64::from(self.q[k]) * (f64::from(theta) - edge(k))
+    }
+
+    /// The angle whose [`Self::integral`] is `c` (clamped to [0, π]).
+    #[inline]
+    pub fn invert(&self, c: f64) -> f32 {
+        let k = self.cdf.partition_point(|&x| x <= c).clamp(1, CELLS) - 1;
+        let (lo, hi) = (edge(k), edge(k + 1));
+        let q = f64::from(self.q[k]);
+        let theta = if q > 0.0 { lo + (c - self.cdf[k]) / q } else { lo };
+        theta.clamp(lo, hi) as f32
+    }
+}
+
+/// The scattering angle at distance `t` on a ray whose light has foot `delta` and distance `d`:
+/// atan2(D, Δ − t), in (0, π), accurate at the tiny angles of the forward peak.
+#[inline]
+fn angle_at(delta: f32, d: f32, t: f32) -> f32 {
+    let x = delta - t;
+    if x > 0.0 {
+        atan(d / x)
+    } else if x < 0.0 {
+        PI - atan(d / -x)
+    } else {
+        FRAC_PI_2
+    }
+}
+
+/// The distance distribution on one segment toward one light: the mixture of plain equiangular
+/// sampling (probability `uniform_fraction`) and phase-weighted equiangular sampling.
+#[derive(Clone, Copy, Debug)]
+pub struct PhaseEquiangular<'a> {
+    table: &'a ScatterAngleDensity,
+    delta: f32,
+    d: f32,
+    theta_a: f32,
+    theta_b: f32,
+    /// ∫₀^{θ_a} q and ∫_{θ_a}^{θ_b} q.
+    c_a: f64,
+    c_span: f64,
+    /// Mixture weights over θ: m/(θ_b − θ_a) and (1 − m)/Q.
+    uniform_density: f32,
+    phase_scale: f32,
+    uniform_fraction: f32,
+    t_min: f32,
+    t_max: f32,
+}
+
+impl<'a> PhaseEquiangular<'a> {
+    /// The distribution along `origin + t dir` (unit `dir`) for `t` in [t_min, t_max] toward
+    /// `light`, with the phase function's angular density `table`. `None` when the light lies on
+    /// the ray's line (D = 0) or the interval is empty.
+    #[inline]
+    pub fn new(
+        origin: Vec3,
+        dir: Vec3,
+        light: Vec3,
+        t_min: f32,
+        t_max: f32,
+        table: &'a ScatterAngleDensity,
+        uniform_fraction: f32,
+    ) -> Option<Self> {
+        let delta = (light - origin).dot(dir);
+        let d = (light - origin - delta * dir).length();
+        if !(d > 1e-7) || !(t_max > t_min) {
+            return None;
+        }
+        let theta_a = angle_at(delta, d, t_min);
+        let theta_b = if t_max.is_finite() {
+            angle_at(delta, d, t_max)
+        } else {
+            PI
+        };
+        if !(theta_b > theta_a) {
+            return None;
+        }
+        let c_a = table.integral(theta_a);
+        let c_span = table.integral(theta_b) - c_a;
+        let m = if c_span > 0.0 {
+            uniform_fraction.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        Some(Self {
+            table,
+            delta,
+            d,
+            theta_a,
+            theta_b,
+            c_a,
+            c_span,
+            uniform_density: m / (theta_b - theta_a),
+            phase_scale: if m < 1.0 {
+                ((1.0 - m) as f64 / c_span) as f32
+            } else {
+                0.0
+            },
+            uniform_fraction: m,
+            t_min,
+            t_max,
+        })
+    }
+
+    /// A distance from u ∈ [0, 1).
+    #[inline]
+    pub fn sample(&self, u: f32) -> f32 {
+        let m = self.uniform_fraction;
+        let theta = if u < m {
+            self.theta_a + (u / m) * (self.theta_b - self.theta_a)
+        } else {
+            let v = f64::from((u - m) / (1.0 - m));
+            self.table.invert(self.c_a + v * self.c_span)
+        };
+        let theta = theta.clamp(self.theta_a, self.theta_b);
+        // cot θ = (Δ − t)/D.
+        let (s, c) = theta.sin_cos();
+        self.delta - self.d * (c / s)
+    }
+
+    /// The pdf at distance `t` (1/m): 0 outside [t_min, t_max].
+    #[inline]
+    pub fn pdf(&self, t: f32) -> f32 {
+        if !(t >= self.t_min && t <= self.t_max) {
+            return 0.0;
+        }
+        self.density(t)
+    }
+
+    /// The density's formula at `t`, without the interval test: for the distances
+    /// [`Self::sample`] returns (inside the interval up to rounding).
+    #[inline]
+    pub fn density(&self, t: f32) -> f32 {
+        let x = t - self.delta;
+        let jacobian = self.d / (self.d * self.d + x * x);
+        let angular = if self.phase_scale > 0.0 {
+            let theta = angle_at(self.delta, self.d, t).clamp(self.theta_a, self.theta_b);
+            self.uniform_density + self.phase_scale * self.table.density(theta)
+        } else {
+            self.uniform_density
+        };
+        angular * jacobian
+    }
+}
+
+/// Directions around the direction toward a point light with a solid-angle density ∝ Q(ψ)/sin ψ,
+/// Q(ψ) = ∫_ψ^π p(θ) dθ: the shape of the light's forward-scattered glow seen from a point (module
+/// doc). Piecewise constant in ψ on the cells of [`ScatterAngleDensity`].
+#[derive(Clone, Debug)]
+pub struct PointGlowLobe {
+    /// The mean of Q over each cell, divided by ∫₀^π Q dψ (a density in ψ).
+    g: Vec<f32>,
+    /// Its running integral at each cell edge, from 0 to 1.
+    cdf: Vec<f64>,
+}
+
+impl PointGlowLobe {
+    /// The lobe of the phase function whose angular density is `density`.
+    pub fn new(density: &ScatterAngleDensity) -> Self {
+        let total = density.cdf[CELLS];
+        // Q at the cell edges, and its exact cell means (Q is linear within a cell).
+        let q_edge = |k: usize| total - density.cdf[k];
+        let mut g = Vec::with_capacity(CELLS);
+        let mut cdf = Vec::with_capacity(CELLS + 1);
+        cdf.push(0.0);
+        for k in 0..CELLS {
+            let mean = 0.5 * (q_edge(k) + q_edge(k + 1));
+            g.push(mean);
+            cdf.push(cdf[k] + mean * (edge(k + 1) - edge(k)));
+        }
+        let z = cdf[CELLS];
+        Self {
+            g: g.iter().map(|&v| (v / z) as f32).collect(),
+            cdf: cdf.iter().map(|&v| v / z).collect(),
+        }
+    }
+
+    /// A direction about the unit `axis` from u ∈ [0, 1)², and its pdf (from the sampled angle,
+    /// which is more precise than [`Self::pdf`] of the direction within 10⁻⁶ rad of the axis).
+    #[inline]
+    pub fn sample(&self, axis: Vec3, u: Vec2) -> (Vec3, f32) {
+        let c = f64::from(u.x);
+        let k = self.cdf.partition_point(|&x| x <= c).clamp(1, CELLS) - 1;
+        let (lo, hi) = (edge(k), edge(k + 1));
+        let g = f64::from(self.g[k]);
+        let psi = if g > 0.0 { lo + (c - self.cdf[k]) / g } else { lo }.clamp(lo, hi);
+        let (sin, cos) = psi.sin_cos();
+        let wi = direction_around_polar(
+            axis,
+            PolarSample {
+                cos: cos as f32,
+                sin: sin as f32,
+            },
+            u.y,
+        );
+        (wi, self.g[k] / (2.0 * PI * (sin as f32).max(1e-12)))
+    }
+
+    /// The solid-angle pdf of `wi` (unit) about the unit `axis`.
+    #[inline]
+    pub fn pdf(&self, axis: Vec3, wi: Vec3) -> f32 {
+        // sin ψ = |axis × wi| and ψ = atan2(sin, cos): precise both near 0 and near π.
+        let sin = axis.cross(wi).length();
+        self.pdf_at(sin.atan2(axis.dot(wi)), sin)
+    }
+
+    /// The solid-angle pdf at angle `psi` from the axis, given sin ψ.
+    #[inline]
+    pub fn pdf_at(&self, psi: f32, sin_psi: f32) -> f32 {
+        self.g[cell(psi)] / (2.0 * PI * sin_psi.max(1e-12))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phase::{FournierForand, henyey_greenstein};
+
+    /// q integrates to ∫ p dθ: against an independent adaptive Simpson quadrature of HG over θ
+    /// (the analytic ∫ p sin θ dθ over the sphere = 1/(2π) checks the solid-angle normalisation
+    /// of the same cells).
+    #[test]
+    fn the_table_integrates_the_phase_function() {
+        let g = 0.8;
+        let table = ScatterAngleDensity::new(&PhaseFunction::HenyeyGreenstein { g });
+        // Reference ∫₀^π p dθ by composite Simpson on 200 000 intervals in f64.
+        let p = |t: f64| {
+            let (g, c) = (g as f64, t.cos());
+            (1.0 - g * g) / (4.0 * std::f64::consts::PI * (1.0 + g * g - 2.0 * g * c).powf(1.5))
+        };
+        let n = 200_000;
+        let h = std::f64::consts::PI / n as f64;
+        let simpson = |f: &dyn Fn(f64) -> f64| {
+            (0..=n)
+                .map(|i| {
+                    let w = if i == 0 || i == n {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * f(i as f64 * h)
+                })
+                .sum::<f64>()
+                * h
+                / 3.0
+        };
+        let reference = simpson(&p);
+        let total = table.integral(PI);
+        assert!((total - reference).abs() < 1e-5 * reference, "{total} vs {reference}");
+        // Solid-angle normalisation: Σ q_k ∫ sin θ over the cell ≈ 1/(2π).
+        let sphere: f64 = (0..CELLS)
+            .map(|k| f64::from(table.q[k]) * (edge(k).cos() - edge(k + 1).cos()))
+            .sum();
+        assert!((sphere - 0.5 / std::f64::consts::PI).abs() < 1e-4, "{sphere}");
+        // Cell values are the phase function's means: at a cell centre within the curvature error.
+        for theta in [0.01f32, 0.3, 1.5, 3.0] {
+            let q = table.density(theta);
+            let exact = henyey_greenstein(theta.cos(), g);
+            assert!((q - exact).abs() < 5e-3 * exact, "θ = {theta}: {q} vs {exact}");
+        }
+    }
+
+    /// Inversion is the inverse of the running integral, including inside the forward peak.
+    #[test]
+    fn invert_undoes_integral() {
+        let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
+        let table = ScatterAngleDensity::new(&PhaseFunction::FournierForand(ff));
+        for theta in [1e-5f32, 1e-4, 1e-3, 0.02, 0.5, 2.0, 3.1] {
+            let back = table.invert(table.integral(theta));
+            assert!((back - theta).abs() <= 1e-6 * theta.max(1e-3), "{theta} → {back}");
+        }
+        // The forward peak: q at 0.1° is over 10³ times q at 90°.
+        assert!(table.density(0.1f32.to_radians()) > 1e3 * table.density(FRAC_PI_2));
+    }
+
+    /// The sampled distances follow the stated density: chi-square over 64 equal-probability bins
+    /// of the density's own CDF (by quadrature), 400 000 samples, for several segments (the
+    /// light ahead, beside, behind; finite and unbounded), each mixture weight and a
+    /// forward-peaked phase function. Bound: the 1 − 10⁻⁶ quantile of χ²(63), 131.
+    #[test]
+    fn samples_follow_the_density() {
+        let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
+        let table = ScatterAngleDensity::new(&PhaseFunction::FournierForand(ff));
+        let cases = [
+            (Vec3::new(0.0, 0.02, 3.0), 0.0, 5.0),
+            (Vec3::new(0.0, 0.3, 1.0), 0.0, f32::INFINITY),
+            (Vec3::new(0.1, 0.0, -0.5), 0.2, 4.0),
+            (Vec3::new(0.0, 0.001, 0.8), 0.0, 0.79),
+        ];
+        let mut rng = crate::rng::Sampler::new(7, 0, 0);
+        for (light, t0, t1) in cases {
+            for m in [0.0, 0.5, 1.0] {
+                let eq = PhaseEquiangular::new(Vec3::ZERO, Vec3::Z, light, t0, t1, &table, m).unwrap();
+                let n = 400_000;
+                let mut samples: Vec<f32> = (0..n).map(|_| eq.sample(rng.next_f32())).collect();
+                samples.sort_by(f32::total_cmp);
+                assert!(
+                    samples[0] >= t0 - 1e-4 && samples[n - 1] <= t1 * (1.0 + 1e-5),
+                    "{light} m {m}"
+                );
+                // The density integrates to 1 over the interval (on θ, where it is smooth).
+                let (ta, tb) = (eq.theta_a as f64, eq.theta_b as f64);
+                let pdf_theta = |th: f64| {
+                    let t = eq.delta as f64 - eq.d as f64 / th.tan();
+                    let x = t - eq.delta as f64;
+                    eq.density(t as f32) as f64 * (eq.d as f64 * eq.d as f64 + x * x) / eq.d as f64
+                };
+                // CDF by the midpoint rule on a θ grid that is cubically finer toward θ_a, where a
+                // forward-peaked density is steepest (it is piecewise constant on q's cells).
+                let steps = 200_000;
+                let at = |i: usize| ta + (tb - ta) * (i as f64 / steps as f64).powi(3);
+                let mut grid = Vec::with_capacity(steps + 1);
+                let mut acc = 0.0;
+                grid.push((ta, 0.0));
+                for i in 0..steps {
+                    let (a, b) = (at(i), at(i + 1));
+                    acc += pdf_theta(0.5 * (a + b)) * (b - a);
+                    grid.push((b, acc));
+                }
+                assert!((acc - 1.0).abs() < 2e-3, "{light} m {m}: ∫ = {acc}");
+                let bins = 64;
+                let mut counts = vec![0usize; bins];
+                for s in &samples {
+                    let th = angle_at(eq.delta, eq.d, *s).clamp(eq.theta_a, eq.theta_b) as f64;
+                    let k = grid.partition_point(|g| g.0 < th).min(steps);
+                    let c = grid[k].1 / acc;
+                    counts[((c * bins as f64) as usize).min(bins - 1)] += 1;
+                }
+                let e = n as f64 / bins as f64;
+                let chi2: f64 = counts.iter().map(|&c| (c as f64 - e).powi(2) / e).sum();
+                assert!(chi2 < 131.0, "{light} [{t0}, {t1}] m {m}: χ² = {chi2:.1}");
+            }
+        }
+    }
+
+    /// The glow lobe's samples follow its pdf: chi-square over 64 bins regular in √(ψ/π) (which
+    /// resolves the peak) × 4 in azimuth, 256 000 samples, the expected counts by the midpoint
+    /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
+    /// the sphere. Bound: the 1 − 10⁻⁶ quantile of χ²(255), 353.
+    #[test]
+    fn the_glow_lobe_samples_its_pdf() {
+        let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
+        for phase in [
+            PhaseFunction::FournierForand(ff),
+            PhaseFunction::HenyeyGreenstein { g: 0.8 },
+            PhaseFunction::Isotropic,
+        ] {
+            let lobe = PointGlowLobe::new(&ScatterAngleDensity::new(&phase));
+            let axis = Vec3::new(0.3, -0.5, 0.81).normalize();
+            let frame = crate::sampling::Frame::from_normal(axis);
+            let (nb, na) = (64usize, 4usize);
+            let n = 256_000;
+            let mut counts = vec![0usize; nb * na];
+            let mut rng = crate::rng::Sampler::new(3, 0, 0);
+            for _ in 0..n {
+                let (w, pdf) = lobe.sample(axis, rng.next_2d());
+                assert!((w.length() - 1.0).abs() < 1e-4);
+                let by_direction = lobe.pdf(axis, w);
+                let psi = ScatterAngle::between(axis, w).theta();
+                if psi > 1e-4 {
+                    // Equal up to rounding, which may move ψ across a cell edge: the direction's
+                    // pdf lies within 2 % of the range of the neighbouring cells' values.
+                    let k = cell(psi);
+                    let near = &lobe.g[k.saturating_sub(1)..(k + 2).min(CELLS)];
+                    let (lo, hi) = near.iter().fold((f32::MAX, 0f32), |(a, b), &v| (a.min(v), b.max(v)));
+                    let (lo, hi) = (lo / lobe.g[k], hi / lobe.g[k]);
+                    let r = by_direction / pdf;
+                    assert!(r >= 0.98 * lo && r <= 1.02 * hi, "ψ = {psi}: {pdf} vs {by_direction}");
+                }
+                let psi = ScatterAngle::between(axis, w).theta();
+                let b = (((psi / PI).sqrt() * nb as f32) as usize).min(nb - 1);
+                let l = frame.to_local(w);
+                let phi = l.y.atan2(l.x) + PI;
+                let a = ((phi / (2.0 * PI) * na as f32) as usize).min(na - 1);
+                counts[b * na + a] += 1;
+            }
+            // ∫ pdf sin ψ dψ dφ per ψ bin, with the pdf at exact angles (ScatterAngle from f64).
+            let pdf_at = |psi: f64| lobe.pdf_at(psi as f32, psi.sin() as f32) as f64;
+            let sub = 1000;
+            let mut total = 0.0;
+            let mut expected = vec![0f64; nb];
+            for (b, e) in expected.iter_mut().enumerate() {
+                for i in 0..sub {
+                    let s = (b * sub + i) as f64 / (nb * sub) as f64;
+                    let s1 = (b * sub + i + 1) as f64 / (nb * sub) as f64;
+                    let (p0, p1) = (std::f64::consts::PI * s * s, std::f64::consts::PI * s1 * s1);
+                    // cos p0 − cos p1, without cancellation at tiny angles.
+                    let band = 2.0 * (0.5 * (p0 + p1)).sin() * (0.5 * (p1 - p0)).sin();
+                    *e += pdf_at(0.5 * (p0 + p1)) * 2.0 * std::f64::consts::PI * band;
+                }
+                total += *e;
+            }
+            assert!(
+                (total - 1.0).abs() < 1e-3,
+                "{}: ∫ pdf dω = {total}",
+                phase.mean_cosine()
+            );
+            let chi2: f64 = counts
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| {
+                    let e = expected[k / na] / total / na as f64 * n as f64;
+                    (c as f64 - e).powi(2) / e
+                })
+                .sum();
+            assert!(chi2 < 353.0, "{}: χ² = {chi2:.1}", phase.mean_cosine());
+            // The pdf of a direction agrees with that of its angle down to 10⁻⁴ rad.
+            for psi in [1e-4f32, 1e-3, 0.1, 1.0, 3.0] {
+                let w = frame.to_world(Vec3::new(psi.sin(), 0.0, psi.cos()));
+                let (a, b) = (lobe.pdf(axis, w) as f64, pdf_at(psi as f64));
+                assert!(
+                    (a - b).abs() < 0.02 * b,
+                    "{}: ψ = {psi}: {a} vs {b}",
+                    phase.mean_cosine()
+                );
+            }
+        }
+    }
+}
