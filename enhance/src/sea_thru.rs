@@ -6,9 +6,25 @@
 //! Steps and defaults (the paper's unless marked):
 //! 1. **Backscatter**: the range is cut into 10 even bins (`bins = 10`); in each, the darkest 1%
 //!    of pixels (by R+G+B, `dark_fraction = 0.01`) are taken as backscatter plus a little direct
-//!    signal; per channel, B̂(z) = B^∞(1 − e^(−β^B z)) + J′·e^(−β^D′ z) is fitted to them
-//!    (bounded least squares, B^∞, J′ ∈ [0, 1], β^B, β^D′ ∈ [0, 5], several starts). The direct
-//!    signal is D = I − B̂(z), floored at 0.
+//!    signal; per channel, the paper's B^∞(1 − e^(−β^B z)) + J′·e^(−β^D′ z) is fitted to them
+//!    (bounded least squares, B^∞, J′ ∈ [0, 1], β^B, β^D′ ∈ [0, 5], several starts). The
+//!    paper calls J′·e^(−β^D′ z) a residual that behaves like the direct signal (the dark
+//!    pixels are not truly black); it leaves open what is then subtracted. Our choices:
+//!    - The backscatter is the formation model's term only, B̂(z) = B^∞(1 − e^(−β^B z)), and
+//!      D = I − B̂(z) (floored at 0). The residual is the dark pixels' own direct signal and
+//!      stays in D: subtracting it sets the darkest object of each range to zero.
+//!    - B̂ may not exceed a dark pixel (a penalty, weight 100, on B̂(z_i) − I_i > 0): the dark
+//!      pixels are an overestimate of backscatter (D ≥ 0), and a least-squares curve through
+//!      range bins whose darkest pixels are bright sand otherwise passes above the one bin that
+//!      holds a black object.
+//!    - The two terms are not identifiable when the dark pixels vary little with range (clear
+//!      water, or saturated backscatter). Backscatter alone (J′ = 0), then the residual alone
+//!      (B^∞ = 0), is taken if its rms misfit is at most 1.25 × the two-term fit's plus 5% of
+//!      the dark pixels' mean; else the two-term fit. Backscatter first, as the paper assumes
+//!      that dark pixels are backscatter; the residual alone wins where a black object (a
+//!      chart's black patch) at one range is darker than the sand of every other bin, i.e.
+//!      where the darkest pixels are not backscatter: in clear water without shadows, where
+//!      B̂ is then 0 and Sea-thru is near identity for tiny attenuation.
 //! 2. **Illuminant** by local space average colour (Ebner & Hansen's LSAC as the paper uses it):
 //!    a_c ← p·D_c + (1 − p)·a′_c with a′ the mean of a over the 4-neighbours that lie on the same
 //!    surface (|Δz| ≤ ε, ε = 1% of the range span, ours), p = 0.01 (`p`), iterated
@@ -61,7 +77,7 @@ impl Default for SeaThruParams {
 pub struct SeaThruResult {
     /// Recovered J, R, G, B.
     pub image: [Vec<f32>; 3],
-    /// Backscatter B̂_c(z) per pixel.
+    /// Backscatter B̂_c(z) = B^∞(1 − e^(−β^B z)) per pixel.
     pub backscatter: [Vec<f32>; 3],
     /// Illuminant map Ê_c.
     pub illuminant: [Vec<f32>; 3],
@@ -73,6 +89,8 @@ pub struct SeaThruResult {
     pub veiling_light: [f32; 3],
     /// Fitted β^B per channel.
     pub beta_b: [f32; 3],
+    /// Fitted residual direct signal (J′, β^D′) of the dark pixels per channel (not subtracted).
+    pub dark_residual: [[f32; 2]; 3],
     /// Fitted (a, b, c, d) of β^D(z) per channel.
     pub beta_d_coeffs: [[f32; 4]; 3],
 }
@@ -82,26 +100,104 @@ fn bs_model(p: &[f64; 4], z: f64) -> f64 {
     p[0] * (1.0 - (-p[1] * z).exp()) + p[2] * (-p[3] * z).exp()
 }
 
-/// Fits the backscatter model to (z, value) points; returns (B∞, β_B, J′, β_D′).
-pub fn fit_backscatter(points: &[(f64, f64)]) -> [f64; 4] {
-    let lo = [0.0, 0.0, 0.0, 0.0];
-    let hi = [1.0, 5.0, 1.0, 5.0];
-    let mut best = ([0.0; 4], f64::INFINITY);
-    let vmax = points.iter().map(|p| p.1).fold(0.0, f64::max);
-    for &bb in &[0.1, 0.5, 1.0, 2.5] {
-        for &bd in &[0.1, 1.0, 3.0] {
-            let p0 = [vmax.clamp(0.01, 1.0), bb, 0.01, bd];
-            let r = levenberg_marquardt(p0, lo, hi, points.len(), |p, r| {
-                for (i, &(z, v)) in points.iter().enumerate() {
-                    r[i] = bs_model(p, z) - v;
-                }
-            });
-            if r.1 < best.1 {
-                best = r;
+/// The backscatter term B^∞(1 − e^(−β^B z)) of the fitted model, i.e. without the dark pixels'
+/// residual direct signal J′·e^(−β^D′ z).
+fn bs_term(p: &[f64; 4], z: f64) -> f64 {
+    p[0] * (1.0 - (-p[1] * z).exp())
+}
+
+/// Weight of the penalty on a backscatter term above a dark pixel (B ≤ I, see [`fit_backscatter`]).
+const ABOVE_DARK_WEIGHT: f64 = 100.0;
+/// A one-term explanation of the dark pixels is taken when its rms misfit is at most
+/// (1 + this) times the two-term fit's, plus [`SIMPLER_FIT_SLACK`] times the dark pixels' mean.
+const SIMPLER_FIT_TOLERANCE: f64 = 0.25;
+/// See [`SIMPLER_FIT_TOLERANCE`].
+const SIMPLER_FIT_SLACK: f64 = 0.05;
+
+/// Best of several bounded Levenberg–Marquardt starts of `model` (whose backscatter term is
+/// `bs`) to `points`, with the above-dark penalty; returns the parameters and the cost.
+fn fit_dark<const P: usize>(
+    points: &[(f64, f64)],
+    starts: &[[f64; P]],
+    lo: [f64; P],
+    hi: [f64; P],
+    model: impl Fn(&[f64; P], f64) -> f64 + Copy,
+    bs: impl Fn(&[f64; P], f64) -> f64 + Copy,
+) -> ([f64; P], f64) {
+    let n = points.len();
+    let mut best = (lo, f64::INFINITY);
+    for &p0 in starts {
+        let r = levenberg_marquardt(p0, lo, hi, 2 * n, |p, r| {
+            for (i, &(z, v)) in points.iter().enumerate() {
+                r[i] = model(p, z) - v;
+                r[n + i] = ABOVE_DARK_WEIGHT * (bs(p, z) - v).max(0.0);
             }
+        });
+        if r.1 < best.1 {
+            best = r;
         }
     }
-    best.0
+    best
+}
+
+/// Fits the backscatter model B̂(z) = B^∞(1 − e^(−β^B z)) + J′·e^(−β^D′ z) to the dark pixels
+/// (z, value) of one channel; returns (B^∞, β^B, J′, β^D′). See the module doc, step 1: the
+/// backscatter term is kept at or below every dark pixel, and of the three explanations of the
+/// dark pixels (backscatter alone, J′ = 0; residual direct signal alone, B^∞ = 0; both) the
+/// first that fits within [`SIMPLER_FIT_TOLERANCE`] of the two-term fit is taken.
+pub fn fit_backscatter(points: &[(f64, f64)]) -> [f64; 4] {
+    let vmax = points.iter().map(|p| p.1).fold(0.0, f64::max).clamp(0.01, 1.0);
+    let (bbs, bds) = ([0.1, 0.5, 1.0, 2.5], [0.1, 1.0, 3.0]);
+    let mut starts4 = Vec::new();
+    for &bb in &bbs {
+        for &bd in &bds {
+            starts4.push([vmax, bb, 0.01, bd]);
+            starts4.push([0.01, bb, vmax, bd]);
+        }
+    }
+    let full = fit_dark(points, &starts4, [0.0; 4], [1.0, 5.0, 1.0, 5.0], bs_model, bs_term);
+    let starts_b: Vec<[f64; 2]> = bbs.iter().map(|&bb| [vmax, bb]).collect();
+    let back = fit_dark(
+        points,
+        &starts_b,
+        [0.0; 2],
+        [1.0, 5.0],
+        |p, z| p[0] * (1.0 - (-p[1] * z).exp()),
+        |p, z| p[0] * (1.0 - (-p[1] * z).exp()),
+    );
+    let starts_d: Vec<[f64; 2]> = bds.iter().map(|&bd| [vmax, bd]).chain([[vmax, 0.0]]).collect();
+    let direct = fit_dark(
+        points,
+        &starts_d,
+        [0.0; 2],
+        [1.0, 5.0],
+        |p, z| p[0] * (-p[1] * z).exp(),
+        |_, _| 0.0,
+    );
+    let n = points.len().max(1) as f64;
+    let rms = |cost: f64| (cost / n).sqrt();
+    let mean = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let lim = (1.0 + SIMPLER_FIT_TOLERANCE) * rms(full.1) + SIMPLER_FIT_SLACK * mean;
+    let pick = if rms(back.1) <= lim {
+        [back.0[0], back.0[1], 0.0, 0.0]
+    } else if rms(direct.1) <= lim {
+        [0.0, 0.0, direct.0[0], direct.0[1]]
+    } else {
+        full.0
+    };
+    if std::env::var_os("SEA_THRU_DEBUG").is_some() {
+        eprintln!(
+            "backscatter fit: two-term {:?} rms {:.5}, backscatter only {:?} rms {:.5}, \
+             direct only {:?} rms {:.5}, limit {lim:.5} -> {pick:?}",
+            full.0,
+            rms(full.1),
+            back.0,
+            rms(back.1),
+            direct.0,
+            rms(direct.1)
+        );
+    }
+    pick
 }
 
 fn beta_model(p: &[f64; 4], z: f64) -> f64 {
@@ -144,7 +240,7 @@ pub fn sea_thru(rgb: [&[f32]; 3], z: &[f32], w: usize, h: usize, prm: &SeaThruPa
         z.par_iter()
             .map(|&zz| {
                 if valid(zz) {
-                    bs_model(&bs[c], zz as f64) as f32
+                    bs_term(&bs[c], zz as f64) as f32
                 } else {
                     0.0
                 }
@@ -287,6 +383,7 @@ pub fn sea_thru(rgb: [&[f32]; 3], z: &[f32], w: usize, h: usize, prm: &SeaThruPa
         transmission,
         veiling_light: [0, 1, 2].map(|c| bs[c][0] as f32),
         beta_b: [0, 1, 2].map(|c| bs[c][1] as f32),
+        dark_residual: [0, 1, 2].map(|c| [bs[c][2] as f32, bs[c][3] as f32]),
         beta_d_coeffs: [0, 1, 2].map(|c| coeffs[c].map(|v| v as f32)),
     }
 }
@@ -294,11 +391,11 @@ pub fn sea_thru(rgb: [&[f32]; 3], z: &[f32], w: usize, h: usize, prm: &SeaThruPa
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::{natural_texture_scaled, psnr};
+    use crate::synth::{Rng, fractal_noise, natural_texture_scaled, psnr};
 
     /// Formation-model image, range 2–9 m, β_D = (0.40, 0.12, 0.08), β_B = (0.55, 0.30, 0.25),
-    /// B^∞ = (0.08, 0.25, 0.35): J PSNR > 28 dB (observed 31.4 dB; the input is at 11 dB),
-    /// B^∞ within 0.03.
+    /// B^∞ = (0.08, 0.25, 0.35): J PSNR > 28 dB (observed 32.4 dB, 31.4 dB when the dark pixels'
+    /// residual was subtracted too; the input is at 11 dB), B^∞ within 0.03 (observed within 0.001).
     #[test]
     fn sea_thru_recovers_j_when_beta_d_differs_from_beta_b() {
         let (w, h) = (160, 120);
@@ -343,5 +440,108 @@ mod tests {
                 out.veiling_light
             );
         }
+    }
+
+    /// Angle in degrees between an RGB mean and the neutral axis (1, 1, 1).
+    fn angle_to_neutral(m: [f64; 3]) -> f64 {
+        let n = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+        ((m[0] + m[1] + m[2]) / (n * 3f64.sqrt()))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    }
+
+    /// The failing regime of the demo's colorchecker-ranges frame 8 (Jerlov IB, chart at 1.6 m):
+    /// clear water (β_D = (0.15, 0.06, 0.04), β_B = (0.20, 0.08, 0.06), B^∞ = (0.02, 0.05,
+    /// 0.06)), a sandy floor without shadows (albedo 0.2–0.8, mean 0.5, so the darkest pixels of
+    /// a range bin are mostly direct signal) from 2.6 m (top) to 1.4 m (bottom), and a chart
+    /// facing the camera at 1.60 m: six grey patches (0.90 … 0.031, the ColorChecker's greys)
+    /// under six colour patches that average grey. The darkest pixels of the chart's range bin
+    /// are its black patch. Formation model I = J·e^(−β_D z) + B^∞(1 − e^(−β_B z)).
+    /// Bounds: every grey patch's recovered mean is non-zero and within 3° of neutral (the
+    /// scorer's ψ; observed 0.7–1.4°, black 0.038 for 0.031), and J's PSNR > 30 dB (observed
+    /// 33.6 dB; input 21.2 dB). Before the fix the backscatter fit took the sand's darkest
+    /// pixels for backscatter (B^∞ ≈ 0.5): greys 3.5 and 2 came out exactly 0, grey 5 at 9.5°,
+    /// PSNR 15.4 dB.
+    #[test]
+    fn sea_thru_keeps_the_black_patch_in_clear_water() {
+        let (w, h) = (160, 120);
+        let mut rng = Rng::new(7);
+        let mut j: [Vec<f32>; 3] = [0, 1, 2].map(|_| {
+            fractal_noise(w, h, 8.0, &mut rng)
+                .into_iter()
+                .map(|v| ((v - 0.5) * 2.5 + 0.5).clamp(0.2, 0.8))
+                .collect()
+        });
+        for p in j.iter_mut() {
+            let m = p.iter().map(|&v| v as f64).sum::<f64>() / p.len() as f64;
+            p.iter_mut().for_each(|v| *v *= (0.5 / m) as f32);
+        }
+        let mut z: Vec<f32> = (0..w * h)
+            .map(|i| 2.6 - 1.2 * (i / w) as f32 / (h - 1) as f32)
+            .collect();
+        // The chart: 6 × 2 patches of 8 × 8 pixels, colours on top, greys below.
+        let greys = [0.90f32, 0.59, 0.36, 0.19, 0.09, 0.031];
+        let colours = [
+            [0.6f32, 0.2, 0.2],
+            [0.2, 0.6, 0.6],
+            [0.2, 0.6, 0.2],
+            [0.6, 0.2, 0.6],
+            [0.2, 0.2, 0.6],
+            [0.6, 0.6, 0.2],
+        ];
+        let (cx, cy) = (56, 52);
+        for y in cy..cy + 16 {
+            for x in cx..cx + 48 {
+                let (k, i) = ((x - cx) / 8, y * w + x);
+                let c = if y < cy + 8 { colours[k] } else { [greys[k]; 3] };
+                for ch in 0..3 {
+                    j[ch][i] = c[ch];
+                }
+                z[i] = 1.60;
+            }
+        }
+        let beta_d = [0.15f32, 0.06, 0.04];
+        let beta_b = [0.20f32, 0.08, 0.06];
+        let binf = [0.02f32, 0.05, 0.06];
+        let img: Vec<Vec<f32>> = (0..3)
+            .map(|c| {
+                (0..w * h)
+                    .map(|i| j[c][i] * (-beta_d[c] * z[i]).exp() + binf[c] * (1.0 - (-beta_b[c] * z[i]).exp()))
+                    .collect()
+            })
+            .collect();
+        let out = sea_thru([&img[0], &img[1], &img[2]], &z, w, h, &SeaThruParams::default());
+        let q = psnr(
+            &[&out.image[0], &out.image[1], &out.image[2]],
+            &[&j[0], &j[1], &j[2]],
+            1.0,
+        );
+        let q_in = psnr(&[&img[0], &img[1], &img[2]], &[&j[0], &j[1], &j[2]], 1.0);
+        // Each grey patch's mean over its inner 4 × 4 pixels.
+        let means: Vec<[f64; 3]> = (0..6)
+            .map(|k| {
+                [0, 1, 2].map(|c| {
+                    let mut s = 0.0;
+                    for y in cy + 10..cy + 14 {
+                        for x in cx + 8 * k + 2..cx + 8 * k + 6 {
+                            s += out.image[c][y * w + x] as f64;
+                        }
+                    }
+                    s / 16.0
+                })
+            })
+            .collect();
+        let psi: Vec<f64> = means.iter().map(|&m| angle_to_neutral(m)).collect();
+        eprintln!(
+            "Sea-thru, clear water: PSNR {q:.2} dB (input {q_in:.2}), greys {means:.4?}, ψ {psi:.2?}, \
+             B∞ {:?}, β_B {:?}",
+            out.veiling_light, out.beta_b
+        );
+        for (k, m) in means.iter().enumerate() {
+            assert!(m.iter().all(|&v| v > 0.0), "grey {k}: {m:?}");
+            assert!(psi[k] < 3.0, "grey {k}: ψ {:.2}° ({m:?})", psi[k]);
+        }
+        assert!(q > 30.0, "Sea-thru J PSNR {q:.2} dB");
     }
 }
