@@ -49,8 +49,12 @@
 //! own shape, a density ∝ Q(ψ)/sin ψ with Q(ψ) = ∫_ψ^π p dθ ([`PointGlowLobe`]): the glow is
 //! singular like 1/ψ toward the lamp, and with Fournier–Forand particles most of it lies within a
 //! milliradian. For directional lights and the sun it is a Henyey–Greenstein lobe (g =
-//! [`GLOW_LOBE_G`]). On a lamp-lit sandy plain in Jerlov 3C water (FF particles) the two lobes
-//! together took the brightest pixel of a 32-spp frame from 917 to 32 (median 0.47).
+//! [`GLOW_LOBE_G`]). The same glow reaches medium vertices, whose phase-sampled directions know
+//! nothing of the lamp: there the new direction comes from a one-sample mixture of the phase
+//! function and the point-light lobe (probability [`MEDIUM_GLOW_PROBABILITY`]), weighted p / p_mix.
+//! On a lamp-lit sandy plain in Jerlov 3C water (FF particles) the lobes and the phase-weighted
+//! equiangular sampling together took the brightest pixel of a 32-spp frame from 917 to 32
+//! (median 0.47).
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
@@ -82,6 +86,9 @@ pub const DEFAULT_MEDIUM_NEE: MediumNee = MediumNee::Both;
 pub const GLOW_LOBE_G: f32 = 0.85;
 /// Probability of sampling the glow lobe instead of the cosine distribution, when there is one.
 pub const GLOW_LOBE_PROBABILITY: f32 = 0.5;
+/// Probability of sampling a point or spot light's glow lobe instead of the phase function at a
+/// medium vertex, when there is one.
+pub const MEDIUM_GLOW_PROBABILITY: f32 = 0.25;
 
 /// The lobe mixed with cosine sampling at a diffuse vertex in scattering water, about the
 /// direction toward one light.
@@ -388,6 +395,55 @@ impl<'s> Integrator<'s> {
         DiffuseSampling { lobe }
     }
 
+    /// A new direction of travel at a medium vertex `x` for a path arriving along `dir_in`: the
+    /// phase function's own sample, or with probability [`MEDIUM_GLOW_PROBABILITY`] one from the
+    /// glow lobe of a point or spot light chosen uniformly among the delta lights (the glow that
+    /// a phase-sampled direction finds as rarely as a cosine-sampled one does at a surface),
+    /// weighted by the balance heuristic over both (one-sample MIS). Returns the direction, the
+    /// phase function's value there and the mixture pdf.
+    #[inline]
+    fn sample_medium_direction(
+        &self,
+        x: Vec3,
+        dir_in: Vec3,
+        ctx: &mut PathContext,
+    ) -> Option<(Vec3, SampledSpectrum, f32)> {
+        let phase = &self.scene.medium.phase;
+        let axis = match self.glow_lights.len() {
+            0 => None,
+            n => {
+                let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+                match &self.scene.lights[self.glow_lights[k]] {
+                    Light::Point { position, .. } | Light::Spot { position, .. } => (*position - x).try_normalize(),
+                    Light::Directional { .. } => None,
+                }
+            }
+        };
+        let u = ctx.sampler.next_2d();
+        let Some(axis) = axis else {
+            let ps = phase.sample(&ctx.wl, dir_in, u);
+            return (ps.pdf > 0.0).then_some((ps.dir_out, ps.value, ps.pdf));
+        };
+        let (dir_out, value, pdf) = if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY {
+            let (dir_out, lobe) = self.point_glow.sample(axis, u);
+            let (value, phase_pdf) = phase.eval_and_pdf(&ctx.wl, dir_in, dir_out);
+            (
+                dir_out,
+                value,
+                (1.0 - MEDIUM_GLOW_PROBABILITY) * phase_pdf + MEDIUM_GLOW_PROBABILITY * lobe,
+            )
+        } else {
+            let ps = phase.sample(&ctx.wl, dir_in, u);
+            let lobe = self.point_glow.pdf(axis, ps.dir_out);
+            (
+                ps.dir_out,
+                ps.value,
+                (1.0 - MEDIUM_GLOW_PROBABILITY) * ps.pdf + MEDIUM_GLOW_PROBABILITY * lobe,
+            )
+        };
+        (pdf > 0.0).then_some((dir_out, value, pdf))
+    }
+
     /// The settings.
     pub fn settings(&self) -> &IntegratorSettings {
         &self.settings
@@ -573,12 +629,11 @@ impl<'s> Integrator<'s> {
                     if last {
                         break;
                     }
-                    let ps = scene.medium.phase.sample(&ctx.wl, *dir_in, ctx.sampler.next_2d());
-                    if ps.pdf <= 0.0 {
+                    let Some((dir_out, value, pdf)) = self.sample_medium_direction(*x, *dir_in, ctx) else {
                         break;
-                    }
-                    beta *= ps.value / ps.pdf;
-                    (*x, ps.dir_out, ps.pdf)
+                    };
+                    beta *= value / pdf;
+                    (*x, dir_out, pdf)
                 }
                 Vertex::WaterSurface { x, dir_out } => {
                     if last {

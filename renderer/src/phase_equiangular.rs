@@ -280,9 +280,18 @@ impl<'a> PhaseEquiangular<'a> {
     }
 }
 
+/// The cells of [`PointGlowLobe`] that end within this angle of the light (rad) get no samples.
+/// A ray that passes a lamp R away at angle ψ misses it by R ψ, which f32 geometry does not resolve
+/// below about 10⁻⁵ R; such a ray runs into the 1/r² singularity at the lamp with no equiangular
+/// sample to share it (Fournier–Forand puts about 6 % of a lamp's glow there, which was sampled
+/// into contributions of 10⁹). Those directions are left to the cosine or phase strategy of the
+/// mixture, as before the lobe existed.
+pub const GLOW_MIN_ANGLE: f64 = 1e-5;
+
 /// Directions around the direction toward a point light with a solid-angle density ∝ Q(ψ)/sin ψ,
 /// Q(ψ) = ∫_ψ^π p(θ) dθ: the shape of the light's forward-scattered glow seen from a point (module
-/// doc). Piecewise constant in ψ on the cells of [`ScatterAngleDensity`].
+/// doc), zero within [`GLOW_MIN_ANGLE`] of the axis. Piecewise constant in ψ on the cells of
+/// [`ScatterAngleDensity`].
 #[derive(Clone, Debug)]
 pub struct PointGlowLobe {
     /// The mean of Q over each cell, divided by ∫₀^π Q dψ (a density in ψ).
@@ -301,7 +310,11 @@ impl PointGlowLobe {
         let mut cdf = Vec::with_capacity(CELLS + 1);
         cdf.push(0.0);
         for k in 0..CELLS {
-            let mean = 0.5 * (q_edge(k) + q_edge(k + 1));
+            let mean = if edge(k + 1) <= GLOW_MIN_ANGLE {
+                0.0
+            } else {
+                0.5 * (q_edge(k) + q_edge(k + 1))
+            };
             g.push(mean);
             cdf.push(cdf[k] + mean * (edge(k + 1) - edge(k)));
         }
