@@ -421,56 +421,65 @@ fn glow_sampling_lowers_the_variance_of_a_lamp_lit_floor() {
 
 #[test]
 fn glow_sampling_at_medium_vertices_keeps_the_mean_of_double_scattering() {
-    // Open water (no surfaces) with a point light 1 m ahead and 5 cm beside the camera ray, HG
-    // g = 0.9, up to two medium vertices: the second segment of a backscatter path is drawn either
-    // by the phase function alone or from the mixture with the light's glow lobe. Both estimate
-    // the same double scattering: the means agree within 4 combined standard errors, and the
-    // lobe lowers the standard error of the double-scattering part.
-    let (cam, pose) = camera();
-    let scene = Scene::new(
-        Geometry::new(vec![]),
-        vec![],
-        vec![],
-        vec![Light::Point {
-            position: Vec3::new(0.05, 1.0, 0.0),
-            intensity: 10.0,
-            spectrum: Spectrum::constant(1.0),
-        }],
-        medium(0.05, 0.6, PhaseFunction::HenyeyGreenstein { g: 0.9 }),
-        cam,
-        pose,
-    );
-    let run = |max_depth, glow: bool, seed| {
-        let settings = IntegratorSettings {
-            max_depth,
-            rr_depth: 8,
-            equiangular: true,
+    // Open water (no surfaces) with a point light 1 m ahead and 5 cm beside the camera ray, up to
+    // two medium vertices: the second segment of a backscatter path is drawn either by the phase
+    // function alone or from the mixture with the light's glow lobe. Both estimate the same double
+    // scattering: the means agree within 4 combined standard errors, and the lobe lowers the
+    // standard error, with HG g = 0.9 and with Fournier–Forand particles (B = 0.0183). At 4 × 10⁶
+    // paths these read 70.086 ± 0.025 vs 70.038 ± 0.063 (HG) and 54.040 ± 0.022 vs 53.96 ± 0.60 (FF).
+    let ff = PhaseFunction::FournierForand(FournierForand::from_backscatter_fraction(0.0183).unwrap());
+    for (k, (phase, se_ratio)) in [(PhaseFunction::HenyeyGreenstein { g: 0.9 }, 0.8), (ff, 0.4)]
+        .into_iter()
+        .enumerate()
+    {
+        let (cam, pose) = camera();
+        let scene = Scene::new(
+            Geometry::new(vec![]),
+            vec![],
+            vec![],
+            vec![Light::Point {
+                position: Vec3::new(0.05, 1.0, 0.0),
+                intensity: 10.0,
+                spectrum: Spectrum::constant(1.0),
+            }],
+            medium(0.05, 0.6, phase),
+            cam,
+            pose,
+        );
+        let run = |max_depth, glow: bool, seed| {
+            let settings = IntegratorSettings {
+                max_depth,
+                rr_depth: 8,
+                equiangular: true,
+            };
+            let integ = Integrator::new(&scene, settings);
+            let integ = if glow { integ } else { integ.without_glow_sampling() };
+            let rays = Cell::new(0);
+            estimate(200_000, seed, |s, wl| {
+                integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays).backscatter.x as f64
+            })
         };
-        let integ = Integrator::new(&scene, settings);
-        let integ = if glow { integ } else { integ.without_glow_sampling() };
-        let rays = Cell::new(0);
-        estimate(200_000, seed, |s, wl| {
-            integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays).backscatter.x as f64
-        })
-    };
-    let (m_glow, se_glow) = run(2, true, 51);
-    let (m_phase, se_phase) = run(2, false, 52);
-    let combined = (se_glow * se_glow + se_phase * se_phase).sqrt();
-    assert!(
-        (m_glow - m_phase).abs() < 4.0 * combined,
-        "{m_glow} ± {se_glow} vs {m_phase} ± {se_phase}"
-    );
-    // Single scattering alone (identical strategies) to see the double-scattering part's noise.
-    let (m_single, _) = run(1, true, 53);
-    assert!(
-        m_glow > 1.05 * m_single,
-        "double scattering must matter: {m_glow} vs {m_single}"
-    );
-    eprintln!("double scattering: lobe {m_glow} ± {se_glow}, phase only {m_phase} ± {se_phase}, single {m_single}");
-    assert!(
-        se_glow < se_phase,
-        "standard error {se_glow} with the lobe vs {se_phase} without"
-    );
+        let seed = 51 + 3 * k as u64;
+        let (m_glow, se_glow) = run(2, true, seed);
+        let (m_phase, se_phase) = run(2, false, seed + 1);
+        let (m_single, _) = run(1, true, seed + 2);
+        eprintln!(
+            "{k}: double scattering with the lobe {m_glow} ± {se_glow}, phase only {m_phase} ± {se_phase}; single {m_single}"
+        );
+        let combined = (se_glow * se_glow + se_phase * se_phase).sqrt();
+        assert!(
+            (m_glow - m_phase).abs() < 4.0 * combined,
+            "{k}: {m_glow} ± {se_glow} vs {m_phase} ± {se_phase}"
+        );
+        assert!(
+            m_glow > 1.05 * m_single,
+            "{k}: double scattering must matter: {m_glow} vs {m_single}"
+        );
+        assert!(
+            se_glow < se_ratio * se_phase,
+            "{k}: standard error {se_glow} with the lobe vs {se_phase} without"
+        );
+    }
 }
 
 #[test]
