@@ -1,7 +1,7 @@
 //! Sampling routines and their pdfs: directions (cosine-weighted hemisphere, uniform sphere and
 //! cone), distances in a homogeneous medium (exponential, with spectral MIS over the path's
-//! wavelengths), equiangular distances toward a point light (Kulla & Fajardo 2012), and the
-//! multiple-importance-sampling heuristics (Veach 1997, ch. 9).
+//! wavelengths), and the multiple-importance-sampling heuristics (Veach 1997, ch. 9). Equiangular
+//! distances toward a point light are in [`crate::phase_equiangular`].
 //!
 //! Every routine has a chi-square test against its pdf in this file's tests or in `testing`.
 
@@ -204,76 +204,9 @@ pub fn free_flight_survival(sigma_t: Vec4, d: f32) -> f32 {
     0.25 * crate::spectrum::exp(-sigma_t * d).element_sum()
 }
 
-/// Equiangular sampling of a distance along a ray segment toward a point (Kulla & Fajardo 2012,
-/// "Importance Sampling Techniques for Path Tracing in Participating Media", EGSR): with Δ the
-/// distance along the ray to the point's foot and D the point's distance from the ray,
-/// p(t) = D / ((θ_b − θ_a)(D² + (t − Δ)²)) on [t_min, t_max], which cancels the 1/r² of the light.
-/// The interval may be any part of a segment (the integrator clips it to a spot light's cone); the
-/// density is 0 outside it.
-#[derive(Clone, Copy, Debug)]
-pub struct Equiangular {
-    delta: f32,
-    d: f32,
-    theta_a: f32,
-    theta_b: f32,
-    t_min: f32,
-    t_max: f32,
-}
-
-impl Equiangular {
-    /// The distribution along `origin + t dir` (unit `dir`) for `t` in [t_min, t_max] toward `light`.
-    /// `None` when the light lies on the ray's line (D = 0), where it does not exist.
-    #[inline]
-    pub fn new(origin: Vec3, dir: Vec3, light: Vec3, t_min: f32, t_max: f32) -> Option<Self> {
-        let delta = (light - origin).dot(dir);
-        let d = (light - origin - delta * dir).length();
-        if !(d > 1e-7) || !(t_max > t_min) {
-            return None;
-        }
-        let theta_a = atan((t_min - delta) / d);
-        let theta_b = if t_max.is_finite() {
-            atan((t_max - delta) / d)
-        } else {
-            FRAC_PI_2
-        };
-        (theta_b > theta_a).then_some(Self {
-            delta,
-            d,
-            theta_a,
-            theta_b,
-            t_min,
-            t_max,
-        })
-    }
-
-    /// A distance from u ∈ [0, 1).
-    #[inline]
-    pub fn sample(&self, u: f32) -> f32 {
-        let theta = self.theta_a + u * (self.theta_b - self.theta_a);
-        self.delta + self.d * tan(theta)
-    }
-
-    /// The pdf at distance `t` (1/m): 0 outside [t_min, t_max].
-    #[inline]
-    pub fn pdf(&self, t: f32) -> f32 {
-        if !(t >= self.t_min && t <= self.t_max) {
-            return 0.0;
-        }
-        self.density(t)
-    }
-
-    /// The density's formula at `t`, without the interval test: for the distances
-    /// [`Self::sample`] returns (inside the interval up to rounding).
-    #[inline]
-    pub fn density(&self, t: f32) -> f32 {
-        let x = t - self.delta;
-        self.d / ((self.theta_b - self.theta_a) * (self.d * self.d + x * x))
-    }
-}
-
 /// arctan x (Cephes `atanf`, Moshier 1989): reduction to |x| ≤ tan(π/8) by the identities at π/4
 /// and π/2, then an odd degree-9 polynomial; relative error below 2⁻²¹. Equiangular sampling's
-/// angles (libm's `atanf` is a call and several times slower).
+/// angles ([`crate::phase_equiangular`]; libm's `atanf` is a call and several times slower).
 #[inline]
 pub(crate) fn atan(x: f32) -> f32 {
     use std::f32::consts::FRAC_PI_4;
@@ -288,41 +221,6 @@ pub(crate) fn atan(x: f32) -> f32 {
     let z = r * r;
     let p = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * r + r;
     (base + p).copysign(x)
-}
-
-/// tan x for |x| < π/2 (Cephes `tanf`, Moshier 1989): reduction by multiples of π/4 in three
-/// parts (Cody & Waite), a degree-13 odd polynomial, and −1/tan for the upper octant; relative
-/// error below 2⁻²⁰ except within 2⁻²⁰ of ±π/2.
-#[inline]
-fn tan(x: f32) -> f32 {
-    const DP1: f32 = 0.785_156_25;
-    const DP2: f32 = 2.418_756_5e-4;
-    const DP3: f32 = 3.774_895e-8;
-    let a = x.abs();
-    let mut j = (a * (4.0 / PI)) as u32;
-    if j & 1 == 1 {
-        j += 1;
-    }
-    let y = j as f32;
-    let z = ((a - y * DP1) - y * DP2) - y * DP3;
-    let zz = z * z;
-    let t = if a > 1e-4 {
-        let mut p = 9.385_402e-3;
-        for c in [
-            3.119_922_3e-3,
-            2.443_013_6e-2,
-            5.341_128e-2,
-            1.333_88e-1,
-            3.333_315_7e-1,
-        ] {
-            p = p * zz + c;
-        }
-        p * zz * z + z
-    } else {
-        z
-    };
-    let t = if j & 2 == 2 { -1.0 / t } else { t };
-    t.copysign(x)
 }
 
 /// Veach's power heuristic (β = 2) weight of a sample of pdf `f` against one of pdf `g`.
@@ -372,21 +270,6 @@ mod tests {
     }
 
     #[test]
-    fn equiangular_matches_its_pdf() {
-        let eq = Equiangular::new(Vec3::ZERO, Vec3::X, Vec3::new(1.5, 0.4, 0.0), 0.0, 5.0).unwrap();
-        chi_square_1d(|u| eq.sample(u), |t| eq.pdf(t), 0.0, 5.0, 13);
-        let open = Equiangular::new(Vec3::ZERO, Vec3::X, Vec3::new(1.0, 0.5, 0.3), 0.0, f32::INFINITY).unwrap();
-        // On an unbounded segment, test the distribution on [0, 20] (it carries most mass there).
-        let mass: f32 = {
-            let n = 20000;
-            (0..n)
-                .map(|i| open.pdf(20.0 * (i as f32 + 0.5) / n as f32) * 20.0 / n as f32)
-                .sum()
-        };
-        assert!(mass > 0.9 && mass < 1.0, "{mass}");
-    }
-
-    #[test]
     fn spectral_truncated_exponential_matches_its_mixture_pdf() {
         let sigma = Vec4::new(0.3, 0.8, 2.0, 0.05);
         let mut s = Sampler::new(3, 0, 0);
@@ -412,9 +295,9 @@ mod tests {
     }
 
     #[test]
-    fn the_equiangular_trigonometry_matches_double_precision() {
-        // atan over ±1e4 and tan over (−π/2, π/2) on fine grids against f64.
-        let (mut worst_atan, mut worst_tan) = (0.0f64, 0.0f64);
+    fn the_equiangular_arctangent_matches_double_precision() {
+        // atan over ±1e4 on a fine grid against f64.
+        let mut worst_atan = 0.0f64;
         let mut x = 1e-6f32;
         while x < 1e4 {
             for v in [x, -x] {
@@ -423,15 +306,8 @@ mod tests {
             }
             x *= 1.001;
         }
-        let n = 200_000;
-        for i in 1..n {
-            let th = (-FRAC_PI_2 + PI * i as f32 / n as f32) * (1.0 - 1e-6);
-            let want = (th as f64).tan();
-            worst_tan = worst_tan.max(((tan(th) as f64 - want) / want).abs());
-        }
         assert!(worst_atan < 4.8e-7, "atan: {worst_atan:e}");
-        assert!(worst_tan < 9.6e-7, "tan: {worst_tan:e}");
-        assert_eq!((atan(0.0), tan(0.0)), (0.0, 0.0));
+        assert_eq!(atan(0.0), 0.0);
         assert_eq!(atan(f32::INFINITY), FRAC_PI_2);
     }
 
