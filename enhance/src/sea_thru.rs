@@ -393,6 +393,18 @@ mod tests {
     use super::*;
     use crate::synth::{Rng, fractal_noise, natural_texture_scaled, psnr};
 
+    /// Sea-thru's image formation model per channel, I = J e^{−β_D z} + B∞ (1 − e^{−β_B z}).
+    fn formation(j: &[Vec<f32>], z: &[f32], beta_d: [f32; 3], beta_b: [f32; 3], binf: [f32; 3]) -> Vec<Vec<f32>> {
+        (0..3)
+            .map(|c| {
+                j[c].iter()
+                    .zip(z)
+                    .map(|(&jc, &zi)| jc * (-beta_d[c] * zi).exp() + binf[c] * (1.0 - (-beta_b[c] * zi).exp()))
+                    .collect()
+            })
+            .collect()
+    }
+
     /// Formation-model image, range 2–9 m, β_D = (0.40, 0.12, 0.08), β_B = (0.55, 0.30, 0.25),
     /// B^∞ = (0.08, 0.25, 0.35): J PSNR > 28 dB (observed 32.4 dB, 31.4 dB when the dark pixels'
     /// residual was subtracted too; the input is at 11 dB), B^∞ within 0.03 (observed within 0.001).
@@ -412,13 +424,7 @@ mod tests {
         let beta_d = [0.40f32, 0.12, 0.08];
         let beta_b = [0.55f32, 0.30, 0.25];
         let binf = [0.08f32, 0.25, 0.35];
-        let img: Vec<Vec<f32>> = (0..3)
-            .map(|c| {
-                (0..w * h)
-                    .map(|i| j[c][i] * (-beta_d[c] * z[i]).exp() + binf[c] * (1.0 - (-beta_b[c] * z[i]).exp()))
-                    .collect()
-            })
-            .collect();
+        let img = formation(&j, &z, beta_d, beta_b, binf);
         let out = sea_thru([&img[0], &img[1], &img[2]], &z, w, h, &SeaThruParams::default());
         let q = psnr(
             &[&out.image[0], &out.image[1], &out.image[2]],
@@ -504,13 +510,7 @@ mod tests {
         let beta_d = [0.15f32, 0.06, 0.04];
         let beta_b = [0.20f32, 0.08, 0.06];
         let binf = [0.02f32, 0.05, 0.06];
-        let img: Vec<Vec<f32>> = (0..3)
-            .map(|c| {
-                (0..w * h)
-                    .map(|i| j[c][i] * (-beta_d[c] * z[i]).exp() + binf[c] * (1.0 - (-beta_b[c] * z[i]).exp()))
-                    .collect()
-            })
-            .collect();
+        let img = formation(&j, &z, beta_d, beta_b, binf);
         let out = sea_thru([&img[0], &img[1], &img[2]], &z, w, h, &SeaThruParams::default());
         let q = psnr(
             &[&out.image[0], &out.image[1], &out.image[2]],
