@@ -264,6 +264,8 @@ pub struct Integrator<'s> {
     glow_lights: Vec<usize>,
     /// Whether the sun's refracted beam is sampled too.
     glow_sun: bool,
+    /// Indices of the point and spot lights whose glow is sampled at medium vertices.
+    medium_glow_lights: Vec<usize>,
     /// The medium's σ_a and σ_s, prepared for the per-path lookups.
     sigma_a: SpectrumLookup,
     sigma_s: SpectrumLookup,
@@ -318,6 +320,9 @@ impl<'s> Integrator<'s> {
             settings,
             light_select_pdf: if n > 0 { 1.0 / n as f32 } else { 0.0 },
             glow_lights: (0..scene.lights.len()).collect(),
+            medium_glow_lights: (0..scene.lights.len())
+                .filter(|&i| scene.lights[i].position().is_some())
+                .collect(),
             glow_sun: scene.sun_sky.as_ref().is_some_and(|ss| ss.sun.is_some()),
             sigma_a: SpectrumLookup::new(&scene.medium.sigma_a),
             sigma_s: SpectrumLookup::new(&scene.medium.sigma_s),
@@ -363,6 +368,7 @@ impl<'s> Integrator<'s> {
     /// sampling): the same expectation, more variance in scattering water; for tests and benchmarks.
     pub fn without_glow_sampling(mut self) -> Self {
         self.glow_lights.clear();
+        self.medium_glow_lights.clear();
         self.glow_sun = false;
         self
     }
@@ -397,7 +403,7 @@ impl<'s> Integrator<'s> {
 
     /// A new direction of travel at a medium vertex `x` for a path arriving along `dir_in`: the
     /// phase function's own sample, or with probability [`MEDIUM_GLOW_PROBABILITY`] one from the
-    /// glow lobe of a point or spot light chosen uniformly among the delta lights (the glow that
+    /// glow lobe of a point or spot light chosen uniformly among them (the glow that
     /// a phase-sampled direction finds as rarely as a cosine-sampled one does at a surface),
     /// weighted by the balance heuristic over both (one-sample MIS). Returns the direction, the
     /// phase function's value there and the mixture pdf.
@@ -409,14 +415,11 @@ impl<'s> Integrator<'s> {
         ctx: &mut PathContext,
     ) -> Option<(Vec3, SampledSpectrum, f32)> {
         let phase = &self.scene.medium.phase;
-        let axis = match self.glow_lights.len() {
+        let axis = match self.medium_glow_lights.len() {
             0 => None,
             n => {
                 let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
-                match &self.scene.lights[self.glow_lights[k]] {
-                    Light::Point { position, .. } | Light::Spot { position, .. } => (*position - x).try_normalize(),
-                    Light::Directional { .. } => None,
-                }
+                (self.scene.lights[self.medium_glow_lights[k]].position()? - x).try_normalize()
             }
         };
         let u = ctx.sampler.next_2d();
