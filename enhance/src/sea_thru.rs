@@ -393,16 +393,30 @@ mod tests {
     use super::*;
     use crate::synth::{Rng, fractal_noise, natural_texture_scaled, psnr};
 
-    /// Sea-thru's image formation model per channel, I = J e^{−β_D z} + B∞ (1 − e^{−β_B z}).
-    fn formation(j: &[Vec<f32>], z: &[f32], beta_d: [f32; 3], beta_b: [f32; 3], binf: [f32; 3]) -> Vec<Vec<f32>> {
-        (0..3)
+    /// Sea-thru with default parameters on the image of Sea-thru's formation model per channel,
+    /// I = J e^{−β_D z} + B∞ (1 − e^{−β_B z}): the result, its PSNR against J and the input's.
+    fn recover(
+        j: &[Vec<f32>],
+        z: &[f32],
+        w: usize,
+        h: usize,
+        beta_d: [f32; 3],
+        beta_b: [f32; 3],
+        binf: [f32; 3],
+    ) -> (SeaThruResult, f64, f64) {
+        let img: Vec<Vec<f32>> = (0..3)
             .map(|c| {
                 j[c].iter()
                     .zip(z)
                     .map(|(&jc, &zi)| jc * (-beta_d[c] * zi).exp() + binf[c] * (1.0 - (-beta_b[c] * zi).exp()))
                     .collect()
             })
-            .collect()
+            .collect();
+        let out = sea_thru([&img[0], &img[1], &img[2]], z, w, h, &SeaThruParams::default());
+        let truth = [j[0].as_slice(), j[1].as_slice(), j[2].as_slice()];
+        let q = psnr(&[&out.image[0], &out.image[1], &out.image[2]], &truth, 1.0);
+        let q_in = psnr(&[&img[0], &img[1], &img[2]], &truth, 1.0);
+        (out, q, q_in)
     }
 
     /// Formation-model image, range 2–9 m, β_D = (0.40, 0.12, 0.08), β_B = (0.55, 0.30, 0.25),
@@ -424,14 +438,7 @@ mod tests {
         let beta_d = [0.40f32, 0.12, 0.08];
         let beta_b = [0.55f32, 0.30, 0.25];
         let binf = [0.08f32, 0.25, 0.35];
-        let img = formation(&j, &z, beta_d, beta_b, binf);
-        let out = sea_thru([&img[0], &img[1], &img[2]], &z, w, h, &SeaThruParams::default());
-        let q = psnr(
-            &[&out.image[0], &out.image[1], &out.image[2]],
-            &[&j[0], &j[1], &j[2]],
-            1.0,
-        );
-        let q_in = psnr(&[&img[0], &img[1], &img[2]], &[&j[0], &j[1], &j[2]], 1.0);
+        let (out, q, q_in) = recover(&j, &z, w, h, beta_d, beta_b, binf);
         eprintln!(
             "Sea-thru: PSNR {q:.2} dB (input {q_in:.2}), B∞ {:?}, β_B {:?}, β_D(5 m) {:?}",
             out.veiling_light,
@@ -510,14 +517,7 @@ mod tests {
         let beta_d = [0.15f32, 0.06, 0.04];
         let beta_b = [0.20f32, 0.08, 0.06];
         let binf = [0.02f32, 0.05, 0.06];
-        let img = formation(&j, &z, beta_d, beta_b, binf);
-        let out = sea_thru([&img[0], &img[1], &img[2]], &z, w, h, &SeaThruParams::default());
-        let q = psnr(
-            &[&out.image[0], &out.image[1], &out.image[2]],
-            &[&j[0], &j[1], &j[2]],
-            1.0,
-        );
-        let q_in = psnr(&[&img[0], &img[1], &img[2]], &[&j[0], &j[1], &j[2]], 1.0);
+        let (out, q, q_in) = recover(&j, &z, w, h, beta_d, beta_b, binf);
         // Each grey patch's mean over its inner 4 × 4 pixels.
         let means: Vec<[f64; 3]> = (0..6)
             .map(|k| {
