@@ -15,13 +15,15 @@ import numpy as np
 def main():
     mi.set_variant("scalar_rgb")
     for path in sys.argv[1:]:
-        layers = {name: np.nan_to_num(np.array(b)) for name, b in mi.Bitmap(path).split()}
         cells = []
+        layers = dict(mi.Bitmap(path).split())
         for name, label in (("<root>", "image"), ("direct", "direct"), ("backscatter", "backscatter")):
             if name not in layers:
                 continue
-            a = layers[name]
-            a = a[..., :3] if a.ndim == 3 else a
+            # The root layer also holds Z (range, inf where a ray escapes): pick R, G, B by name.
+            channels = [f.name for f in layers[name].struct_()]
+            a = np.array(layers[name])[..., [channels.index(c) for c in ("R", "G", "B")]]
+            a = np.nan_to_num(a, posinf=0.0, neginf=0.0)
             cells.append(f"{label}: max {a.max():.3g} p99.9 {np.percentile(a, 99.9):.3g} mean {a.mean():.3g}")
         print(path.split("/")[-1], " | ".join(cells))
 
