@@ -39,7 +39,7 @@
 //! singular like 1/ψ toward the light, and more so where the phase function is peaked.
 //! [`PointGlowLobe`] samples directions with a solid-angle density ∝ Q(ψ)/sin ψ (a density ∝ Q(ψ)
 //! in ψ), so that L_glow/pdf is bounded by 1/R; the integrator mixes it with cosine sampling at
-//! diffuse vertices in scattering water.
+//! diffuse vertices in scattering water and with phase sampling at medium vertices.
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
