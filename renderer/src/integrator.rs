@@ -403,10 +403,12 @@ impl<'s> Integrator<'s> {
 
     /// A new direction of travel at a medium vertex `x` for a path arriving along `dir_in`: the
     /// phase function's own sample, or with probability [`MEDIUM_GLOW_PROBABILITY`] one from the
-    /// glow lobe of a point or spot light chosen uniformly among them (the glow that
-    /// a phase-sampled direction finds as rarely as a cosine-sampled one does at a surface),
-    /// weighted by the balance heuristic over both (one-sample MIS). Returns the direction, the
-    /// phase function's value there and the mixture pdf.
+    /// glow lobe of a point or spot light chosen uniformly among them (the glow that a
+    /// phase-sampled direction finds as rarely as a cosine-sampled one does at a surface). The
+    /// weight is the phase function over the mixture's marginal density
+    /// ([`Self::medium_direction_mixture`], the lobes of all those lights averaged), which NEE
+    /// toward area lights uses as well. Returns the direction, the phase function's value there
+    /// and that density.
     #[inline]
     fn sample_medium_direction(
         &self,
@@ -415,36 +417,59 @@ impl<'s> Integrator<'s> {
         ctx: &mut PathContext,
     ) -> Option<(Vec3, SampledSpectrum, f32)> {
         let phase = &self.scene.medium.phase;
-        let axis = match self.medium_glow_lights.len() {
-            0 => None,
-            n => {
-                let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
-                (self.scene.lights[self.medium_glow_lights[k]].position()? - x).try_normalize()
-            }
-        };
+        let n = self.medium_glow_lights.len();
+        let pick = (n > 0).then(|| self.medium_glow_lights[((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1)]);
         let u = ctx.sampler.next_2d();
-        let Some(axis) = axis else {
+        let Some(pick) = pick else {
             let ps = phase.sample(&ctx.wl, dir_in, u);
             return (ps.pdf > 0.0).then_some((ps.dir_out, ps.value, ps.pdf));
         };
-        let (dir_out, value, pdf) = if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY {
-            let (dir_out, lobe) = self.point_glow.sample(axis, u);
-            let (value, phase_pdf) = phase.eval_and_pdf(&ctx.wl, dir_in, dir_out);
-            (
-                dir_out,
-                value,
-                (1.0 - MEDIUM_GLOW_PROBABILITY) * phase_pdf + MEDIUM_GLOW_PROBABILITY * lobe,
-            )
-        } else {
-            let ps = phase.sample(&ctx.wl, dir_in, u);
-            let lobe = self.point_glow.pdf(axis, ps.dir_out);
-            (
-                ps.dir_out,
-                ps.value,
-                (1.0 - MEDIUM_GLOW_PROBABILITY) * ps.pdf + MEDIUM_GLOW_PROBABILITY * lobe,
-            )
+        let lobe_sample = match self.glow_axis(pick, x) {
+            Some(axis) if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY => Some(self.point_glow.sample(axis, u)),
+            _ => None,
+        };
+        let (dir_out, value, pdf) = match lobe_sample {
+            Some((dir_out, lobe)) => {
+                // The chosen lobe's pdf from the sampled angle (precise next to its axis).
+                let (value, phase_pdf) = phase.eval_and_pdf(&ctx.wl, dir_in, dir_out);
+                let others = self.medium_glow_pdf_sum(x, dir_out, Some(pick));
+                (dir_out, value, self.medium_direction_mixture(phase_pdf, lobe + others))
+            }
+            None => {
+                let ps = phase.sample(&ctx.wl, dir_in, u);
+                let lobes = self.medium_glow_pdf_sum(x, ps.dir_out, None);
+                (ps.dir_out, ps.value, self.medium_direction_mixture(ps.pdf, lobes))
+            }
         };
         (pdf > 0.0).then_some((dir_out, value, pdf))
+    }
+
+    /// The unit direction from `x` toward point or spot light `light`.
+    #[inline]
+    fn glow_axis(&self, light: usize, x: Vec3) -> Option<Vec3> {
+        (self.scene.lights[light].position()? - x).try_normalize()
+    }
+
+    /// Σ over the medium glow lights (but `skip`) of their lobes' pdfs of `wi` from `x`.
+    #[inline]
+    fn medium_glow_pdf_sum(&self, x: Vec3, wi: Vec3, skip: Option<usize>) -> f32 {
+        self.medium_glow_lights
+            .iter()
+            .filter(|&&i| Some(i) != skip)
+            .filter_map(|&i| self.glow_axis(i, x))
+            .map(|axis| self.point_glow.pdf(axis, wi))
+            .sum()
+    }
+
+    /// The density of [`Self::sample_medium_direction`]'s directions given the phase function's
+    /// pdf and the sum of the lights' lobe pdfs: (1 − P) p + P · (the lobes' mean), the light
+    /// being chosen uniformly. Also the phase-sampling density in the MIS of NEE toward area lights.
+    #[inline]
+    fn medium_direction_mixture(&self, phase_pdf: f32, lobe_sum: f32) -> f32 {
+        match self.medium_glow_lights.len() {
+            0 => phase_pdf,
+            n => (1.0 - MEDIUM_GLOW_PROBABILITY) * phase_pdf + MEDIUM_GLOW_PROBABILITY * lobe_sum / n as f32,
+        }
     }
 
     /// The settings.
@@ -868,7 +893,12 @@ impl<'s> Integrator<'s> {
         let w = if ls.pdf.is_infinite() || last {
             1.0
         } else {
-            power_heuristic(ls.pdf * self.light_select_pdf, phase.pdf(&ctx.wl, dir_in, ls.wi))
+            // Against the direction sampling of a medium vertex, lobes included.
+            let p_dir = self.medium_direction_mixture(
+                phase.pdf(&ctx.wl, dir_in, ls.wi),
+                self.medium_glow_pdf_sum(x, ls.wi, None),
+            );
+            power_heuristic(ls.pdf * self.light_select_pdf, p_dir)
         };
         let p = if ls.pdf.is_infinite() { 1.0 } else { ls.pdf };
         f * ls.li * (w / (p * self.light_select_pdf))

@@ -371,6 +371,40 @@ fn delta_lights_beside_area_lights_and_glow_sampling_keep_the_furnace_exact() {
 }
 
 #[test]
+fn medium_glow_lobes_keep_area_light_mis_exact() {
+    // The white furnace (non-absorbing water in a unit-radiance emitter, L = 1 exactly: no
+    // surfaces scatter, so every bounce is a medium vertex) with two dark point lights, whose glow
+    // lobes enter the direction sampling of every medium vertex. NEE toward the emitter is
+    // weighted against that sampling, so its density must be the mixture's, lobes included.
+    // (Weighting against the phase function's density alone is inconsistent with the emitter-hit
+    // weight, but read 0.9981 ± 0.0009 at 10⁶ paths here: too small to see in a furnace.)
+    // 500 000 paths, 4 standard errors.
+    let ff = PhaseFunction::FournierForand(FournierForand::from_backscatter_fraction(0.0183).unwrap());
+    let mut scene = furnace_scene(0.0, medium(0.0, 2.0, ff));
+    for p in [Vec3::new(0.3, -0.2, 0.1), Vec3::new(-0.4, 0.5, -0.3)] {
+        scene.lights.push(Light::Point {
+            position: p,
+            intensity: 0.0,
+            spectrum: Spectrum::constant(1.0),
+        });
+    }
+    let integ = Integrator::new(
+        &scene,
+        IntegratorSettings {
+            max_depth: 1000,
+            rr_depth: 5,
+            equiangular: true,
+        },
+    );
+    let rays = Cell::new(0);
+    let (mean, se) = estimate(500_000, 71, |s, wl| {
+        total(&integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays)).x as f64
+    });
+    eprintln!("furnace with medium glow lobes: {mean} ± {se}");
+    assert!((mean - 1.0).abs() < 4.0 * se && se < 0.002, "{mean} ± {se}");
+}
+
+#[test]
 fn glow_sampling_lowers_the_variance_of_a_lamp_lit_floor() {
     // A floor 1.5 m below a point light in forward-scattering water (HG g = 0.9), seen by a ray
     // from beside the light; two bounces (floor → water → light is the forward glow). The two
