@@ -110,41 +110,46 @@ struct DiffuseSampling<'a> {
 }
 
 impl DiffuseSampling<'_> {
+    /// The mixture of the cosine density and the lobe's (when there is one).
+    #[inline]
+    fn mixture(cosine: f32, lobe: f32) -> f32 {
+        (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe
+    }
+
     /// Solid-angle pdf of `wi` (unit) for shading normal `ns`.
     #[inline]
     fn pdf(&self, ns: Vec3, wi: Vec3) -> f32 {
         let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
-        let lobe = match self.lobe {
-            GlowLobe::None => return cosine,
-            GlowLobe::HenyeyGreenstein(a) => henyey_greenstein(wi.dot(a), GLOW_LOBE_G),
-            GlowLobe::Point(a, l) => l.pdf(a, wi),
-        };
-        (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe
+        match self.lobe {
+            GlowLobe::None => cosine,
+            GlowLobe::HenyeyGreenstein(a) => Self::mixture(cosine, henyey_greenstein(wi.dot(a), GLOW_LOBE_G)),
+            GlowLobe::Point(a, l) => Self::mixture(cosine, l.pdf(a, wi)),
+        }
     }
 
     /// A direction and its mixture pdf.
     #[inline]
     fn sample(&self, ns: Vec3, sampler: &mut Sampler) -> (Vec3, f32) {
         let u = sampler.next_2d();
-        if matches!(self.lobe, GlowLobe::None) || sampler.next_f32() >= GLOW_LOBE_PROBABILITY {
-            let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(u));
-            return (wi, self.pdf(ns, wi));
-        }
-        match self.lobe {
+        let lobe = match self.lobe {
+            GlowLobe::None => GlowLobe::None,
+            lobe if sampler.next_f32() < GLOW_LOBE_PROBABILITY => lobe,
+            _ => GlowLobe::None,
+        };
+        match lobe {
             GlowLobe::Point(a, l) => {
                 // The lobe's pdf from the sampled angle (precise next to the axis).
                 let (wi, lobe) = l.sample(a, u);
-                let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
-                (
-                    wi,
-                    (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe,
-                )
+                (wi, Self::mixture(wi.dot(ns).max(0.0) / std::f32::consts::PI, lobe))
             }
             GlowLobe::HenyeyGreenstein(a) => {
                 let wi = direction_around(a, sample_henyey_greenstein_cos(GLOW_LOBE_G, u.x), u.y);
                 (wi, self.pdf(ns, wi))
             }
-            GlowLobe::None => unreachable!("handled above"),
+            GlowLobe::None => {
+                let wi = Frame::from_normal(ns).to_world(cosine_hemisphere(u));
+                (wi, self.pdf(ns, wi))
+            }
         }
     }
 }

@@ -142,11 +142,17 @@ impl ScatterAngleDensity {
     /// The angle whose [`Self::integral`] is `c` (clamped to [0, π]).
     #[inline]
     pub fn invert(&self, c: f64) -> f32 {
+        self.invert_in_cell(c).1 as f32
+    }
+
+    /// [`Self::invert`] in f64, with the cell the angle lies in.
+    #[inline]
+    fn invert_in_cell(&self, c: f64) -> (usize, f64) {
         let k = self.cdf.partition_point(|&x| x <= c).clamp(1, CELLS) - 1;
         let (lo, hi) = (edge(k), edge(k + 1));
         let q = f64::from(self.q[k]);
         let theta = if q > 0.0 { lo + (c - self.cdf[k]) / q } else { lo };
-        theta.clamp(lo, hi) as f32
+        (k, theta.clamp(lo, hi))
     }
 }
 
@@ -294,10 +300,9 @@ pub const GLOW_MIN_ANGLE: f64 = 1e-5;
 /// [`ScatterAngleDensity`].
 #[derive(Clone, Debug)]
 pub struct PointGlowLobe {
-    /// The mean of Q over each cell, divided by ∫₀^π Q dψ (a density in ψ).
-    g: Vec<f32>,
-    /// Its running integral at each cell edge, from 0 to 1.
-    cdf: Vec<f64>,
+    /// The density in ψ: the mean of Q over each cell divided by ∫₀^π Q dψ, and its running
+    /// integral from 0 to 1.
+    psi: ScatterAngleDensity,
 }
 
 impl PointGlowLobe {
@@ -320,8 +325,10 @@ impl PointGlowLobe {
         }
         let z = cdf[CELLS];
         Self {
-            g: g.iter().map(|&v| (v / z) as f32).collect(),
-            cdf: cdf.iter().map(|&v| v / z).collect(),
+            psi: ScatterAngleDensity {
+                q: g.iter().map(|&v| (v / z) as f32).collect(),
+                cdf: cdf.iter().map(|&v| v / z).collect(),
+            },
         }
     }
 
@@ -329,11 +336,7 @@ impl PointGlowLobe {
     /// which is more precise than [`Self::pdf`] of the direction within 10⁻⁶ rad of the axis).
     #[inline]
     pub fn sample(&self, axis: Vec3, u: Vec2) -> (Vec3, f32) {
-        let c = f64::from(u.x);
-        let k = self.cdf.partition_point(|&x| x <= c).clamp(1, CELLS) - 1;
-        let (lo, hi) = (edge(k), edge(k + 1));
-        let g = f64::from(self.g[k]);
-        let psi = if g > 0.0 { lo + (c - self.cdf[k]) / g } else { lo }.clamp(lo, hi);
+        let (k, psi) = self.psi.invert_in_cell(f64::from(u.x));
         let (sin, cos) = psi.sin_cos();
         let wi = direction_around_polar(
             axis,
@@ -343,7 +346,7 @@ impl PointGlowLobe {
             },
             u.y,
         );
-        (wi, self.g[k] / (2.0 * PI * (sin as f32).max(1e-12)))
+        (wi, self.psi.q[k] / (2.0 * PI * (sin as f32).max(1e-12)))
     }
 
     /// The solid-angle pdf of `wi` (unit) about the unit `axis`.
@@ -357,7 +360,7 @@ impl PointGlowLobe {
     /// The solid-angle pdf at angle `psi` from the axis, given sin ψ.
     #[inline]
     pub fn pdf_at(&self, psi: f32, sin_psi: f32) -> f32 {
-        self.g[cell(psi)] / (2.0 * PI * sin_psi.max(1e-12))
+        self.psi.density(psi) / (2.0 * PI * sin_psi.max(1e-12))
     }
 }
 
@@ -513,9 +516,9 @@ mod tests {
                     // Equal up to rounding, which may move ψ across a cell edge: the direction's
                     // pdf lies within 2 % of the range of the neighbouring cells' values.
                     let k = cell(psi);
-                    let near = &lobe.g[k.saturating_sub(1)..(k + 2).min(CELLS)];
+                    let near = &lobe.psi.q[k.saturating_sub(1)..(k + 2).min(CELLS)];
                     let (lo, hi) = near.iter().fold((f32::MAX, 0f32), |(a, b), &v| (a.min(v), b.max(v)));
-                    let (lo, hi) = (lo / lobe.g[k], hi / lobe.g[k]);
+                    let (lo, hi) = (lo / lobe.psi.q[k], hi / lobe.psi.q[k]);
                     let r = by_direction / pdf;
                     assert!(r >= 0.98 * lo && r <= 1.02 * hi, "ψ = {psi}: {pdf} vs {by_direction}");
                 }

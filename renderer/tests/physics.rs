@@ -248,6 +248,24 @@ fn furnace_scene(albedo: f32, medium: HomogeneousMedium) -> Scene {
     )
 }
 
+/// Mean and standard error of the total radiance along `dir` from the furnace's centre over `n`
+/// camera samples of `integ`.
+fn furnace_radiance(integ: &Integrator, dir: Vec3, n: u64, seed: u64) -> (f64, f64) {
+    let rays = Cell::new(0);
+    estimate(n, seed, |s, wl| {
+        total(&integ.camera_sample(Vec3::ZERO, dir, wl, s, &rays)).x as f64
+    })
+}
+
+/// The furnace tests' settings: no depth limit, Russian roulette after `rr_depth` vertices.
+fn furnace_settings(rr_depth: u32) -> IntegratorSettings {
+    IntegratorSettings {
+        max_depth: 1000,
+        rr_depth,
+        equiangular: true,
+    }
+}
+
 #[test]
 fn white_furnace_a_non_absorbing_medium_in_a_uniform_emitter_returns_its_radiance() {
     // Black walls emitting L = 1 around water that scatters (σ_s = 1.5 1/m) but does not absorb:
@@ -257,19 +275,9 @@ fn white_furnace_a_non_absorbing_medium_in_a_uniform_emitter_returns_its_radianc
         .enumerate()
     {
         let scene = furnace_scene(0.0, medium(0.0, 1.5, phase));
-        let integ = Integrator::new(
-            &scene,
-            IntegratorSettings {
-                max_depth: 1000,
-                rr_depth: 1000,
-                equiangular: true,
-            },
-        );
-        let rays = Cell::new(0);
+        let integ = Integrator::new(&scene, furnace_settings(1000));
         let dir = Vec3::new(0.3, 0.5, 0.8).normalize();
-        let (mean, se) = estimate(100_000, 11 + i as u64, |s, wl| {
-            total(&integ.camera_sample(Vec3::ZERO, dir, wl, s, &rays)).x as f64
-        });
+        let (mean, se) = furnace_radiance(&integ, dir, 100_000, 11 + i as u64);
         assert!((mean - 1.0).abs() < 4.0 * se && se < 0.01, "{mean} ± {se}");
     }
 }
@@ -279,18 +287,8 @@ fn diffuse_furnace_returns_emission_over_one_minus_albedo() {
     // Walls of albedo a emitting Le in vacuum: L = Le / (1 − a).
     for (i, a) in [0.5f32, 0.8].into_iter().enumerate() {
         let scene = furnace_scene(a, HomogeneousMedium::vacuum());
-        let integ = Integrator::new(
-            &scene,
-            IntegratorSettings {
-                max_depth: 1000,
-                rr_depth: 5,
-                equiangular: true,
-            },
-        );
-        let rays = Cell::new(0);
-        let (mean, se) = estimate(100_000, 21 + i as u64, |s, wl| {
-            total(&integ.camera_sample(Vec3::ZERO, Vec3::X, wl, s, &rays)).x as f64
-        });
+        let integ = Integrator::new(&scene, furnace_settings(5));
+        let (mean, se) = furnace_radiance(&integ, Vec3::X, 100_000, 21 + i as u64);
         let expected = 1.0 / (1.0 - a as f64);
         assert!(
             (mean - expected).abs() < 4.0 * se && se / expected < 0.01,
@@ -303,18 +301,8 @@ fn diffuse_furnace_returns_emission_over_one_minus_albedo() {
 fn diffuse_furnace_in_scattering_water_conserves_energy() {
     // Both at once: walls of albedo 0.5 emitting 1 around non-absorbing scattering water: L = 2.
     let scene = furnace_scene(0.5, medium(0.0, 0.8, PhaseFunction::HenyeyGreenstein { g: 0.6 }));
-    let integ = Integrator::new(
-        &scene,
-        IntegratorSettings {
-            max_depth: 1000,
-            rr_depth: 5,
-            equiangular: true,
-        },
-    );
-    let rays = Cell::new(0);
-    let (mean, se) = estimate(100_000, 31, |s, wl| {
-        total(&integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays)).x as f64
-    });
+    let integ = Integrator::new(&scene, furnace_settings(5));
+    let (mean, se) = furnace_radiance(&integ, Vec3::Y, 100_000, 31);
     assert!((mean - 2.0).abs() < 4.0 * se && se < 0.02, "{mean} ± {se}");
 }
 
@@ -348,21 +336,11 @@ fn delta_lights_beside_area_lights_and_glow_sampling_keep_the_furnace_exact() {
                 spectrum: Spectrum::constant(1.0),
             });
         }
-        let mut integ = Integrator::new(
-            &scene,
-            IntegratorSettings {
-                max_depth: 1000,
-                rr_depth: 5,
-                equiangular: true,
-            },
-        );
+        let mut integ = Integrator::new(&scene, furnace_settings(5));
         if !glow {
             integ = integ.without_glow_sampling();
         }
-        let rays = Cell::new(0);
-        let (mean, se) = estimate(100_000, 33 + k as u64, |s, wl| {
-            total(&integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays)).x as f64
-        });
+        let (mean, se) = furnace_radiance(&integ, Vec3::Y, 100_000, 33 + k as u64);
         assert!(
             (mean - 2.0).abs() < 4.0 * se && se < 0.02,
             "extra lights {extra}, glow {glow}: {mean} ± {se}"
@@ -388,18 +366,8 @@ fn medium_glow_lobes_keep_area_light_mis_exact() {
             spectrum: Spectrum::constant(1.0),
         });
     }
-    let integ = Integrator::new(
-        &scene,
-        IntegratorSettings {
-            max_depth: 1000,
-            rr_depth: 5,
-            equiangular: true,
-        },
-    );
-    let rays = Cell::new(0);
-    let (mean, se) = estimate(500_000, 71, |s, wl| {
-        total(&integ.camera_sample(Vec3::ZERO, Vec3::Y, wl, s, &rays)).x as f64
-    });
+    let integ = Integrator::new(&scene, furnace_settings(5));
+    let (mean, se) = furnace_radiance(&integ, Vec3::Y, 500_000, 71);
     eprintln!("furnace with medium glow lobes: {mean} ± {se}");
     assert!((mean - 1.0).abs() < 4.0 * se && se < 0.002, "{mean} ± {se}");
 }
