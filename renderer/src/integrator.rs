@@ -52,9 +52,10 @@
 //! [`GLOW_LOBE_G`]). The same glow reaches medium vertices, whose phase-sampled directions know
 //! nothing of the lamp: there the new direction comes from a one-sample mixture of the phase
 //! function and the point-light lobe (probability [`MEDIUM_GLOW_PROBABILITY`]), weighted p / p_mix.
-//! On a lamp-lit sandy plain in Jerlov 3C water (FF particles) the lobes and the phase-weighted
-//! equiangular sampling together took the brightest pixel of a 32-spp frame from 917 to 32
-//! (median 0.47).
+//! In the demo's colorchecker-ranges frames (Jerlov presets with FF particles, a lamp on the
+//! camera, 32 spp) the lobes and the phase-weighted equiangular sampling together took the
+//! brightest pixel of `backscatter` from 4660 to 44 and of `direct` from 1970 to 13
+//! (`tools/mitsuba/exr_stats.py` on the frames before and after).
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
