@@ -157,13 +157,15 @@ pub fn fit_backscatter(points: &[(f64, f64)]) -> [f64; 4] {
     }
     let full = fit_dark(points, &starts4, [0.0; 4], [1.0, 5.0, 1.0, 5.0], bs_model, bs_term);
     let starts_b: Vec<[f64; 2]> = bbs.iter().map(|&bb| [vmax, bb]).collect();
+    // Backscatter alone: the model is its own backscatter term.
+    let backscatter_only = |p: &[f64; 2], z: f64| p[0] * (1.0 - (-p[1] * z).exp());
     let back = fit_dark(
         points,
         &starts_b,
         [0.0; 2],
         [1.0, 5.0],
-        |p, z| p[0] * (1.0 - (-p[1] * z).exp()),
-        |p, z| p[0] * (1.0 - (-p[1] * z).exp()),
+        backscatter_only,
+        backscatter_only,
     );
     let starts_d: Vec<[f64; 2]> = bds.iter().map(|&bd| [vmax, bd]).chain([[vmax, 0.0]]).collect();
     let direct = fit_dark(
