@@ -368,6 +368,7 @@ impl PointGlowLobe {
 mod tests {
     use super::*;
     use crate::phase::{FournierForand, henyey_greenstein};
+    use crate::testing::assert_chi_square;
 
     /// q integrates to ∫ p dθ: against an independent adaptive Simpson quadrature of HG over θ
     /// (the analytic ∫ p sin θ dθ over the sphere = 1/(2π) checks the solid-angle normalisation
@@ -431,7 +432,8 @@ mod tests {
     /// The sampled distances follow the stated density: chi-square over 64 equal-probability bins
     /// of the density's own CDF (by quadrature), 400 000 samples, for several segments (the
     /// light ahead, beside, behind; finite and unbounded), each mixture weight and a
-    /// forward-peaked phase function. Bound: the 1 − 10⁻⁶ quantile of χ²(63), 131.
+    /// forward-peaked phase function; [`crate::testing::assert_chi_square`] (p > 10⁻³). The
+    /// shared `chi_square_1d` bins uniformly in t, which cannot resolve the peak near θ_a.
     #[test]
     fn samples_follow_the_density() {
         let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
@@ -481,9 +483,8 @@ mod tests {
                     let c = grid[k].1 / acc;
                     counts[((c * bins as f64) as usize).min(bins - 1)] += 1;
                 }
-                let e = n as f64 / bins as f64;
-                let chi2: f64 = counts.iter().map(|&c| (c as f64 - e).powi(2) / e).sum();
-                assert!(chi2 < 131.0, "{light} [{t0}, {t1}] m {m}: χ² = {chi2:.1}");
+                let observed: Vec<f64> = counts.iter().map(|&c| c as f64).collect();
+                assert_chi_square(&observed, &vec![n as f64 / bins as f64; bins]);
             }
         }
     }
@@ -491,7 +492,8 @@ mod tests {
     /// The glow lobe's samples follow its pdf: chi-square over 64 bins regular in √(ψ/π) (which
     /// resolves the peak) × 4 in azimuth, 256 000 samples, the expected counts by the midpoint
     /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
-    /// the sphere. Bound: the 1 − 10⁻⁶ quantile of χ²(255), 353.
+    /// the sphere; [`crate::testing::assert_chi_square`] (p > 10⁻³). The shared
+    /// `chi_square_sphere` bins uniformly in cos ψ, which puts the lobe's peak in one bin.
     #[test]
     fn the_glow_lobe_samples_its_pdf() {
         let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
@@ -550,15 +552,11 @@ mod tests {
                 "{}: ∫ pdf dω = {total}",
                 phase.mean_cosine()
             );
-            let chi2: f64 = counts
-                .iter()
-                .enumerate()
-                .map(|(k, &c)| {
-                    let e = expected[k / na] / total / na as f64 * n as f64;
-                    (c as f64 - e).powi(2) / e
-                })
-                .sum();
-            assert!(chi2 < 353.0, "{}: χ² = {chi2:.1}", phase.mean_cosine());
+            let observed: Vec<f64> = counts.iter().map(|&c| c as f64).collect();
+            let expected: Vec<f64> = (0..nb * na)
+                .map(|k| expected[k / na] / total / na as f64 * n as f64)
+                .collect();
+            assert_chi_square(&observed, &expected);
             // The pdf of a direction agrees with that of its angle down to 10⁻⁴ rad.
             for psi in [1e-4f32, 1e-3, 0.1, 1.0, 3.0] {
                 let w = frame.to_world(Vec3::new(psi.sin(), 0.0, psi.cos()));
