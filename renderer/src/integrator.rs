@@ -54,7 +54,8 @@
 //! function and the point-light lobe (probability [`MEDIUM_GLOW_PROBABILITY`]), weighted p / p_mix.
 //! In the demo's colorchecker-ranges frames (Jerlov presets with FF particles, a lamp on the
 //! camera, 32 spp) the lobes and the phase-weighted equiangular sampling together took the
-//! brightest pixel of `backscatter` from 4660 to 44 and of `direct` from 1970 to 13
+//! brightest pixel of `direct` and `backscatter` over the 12 frames from 4660 to 155, and the
+//! 99.9th percentile of `backscatter` in the worst frame from 7.7 to 4.9
 //! (`tools/mitsuba/exr_stats.py` on the frames before and after).
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
