@@ -86,7 +86,7 @@ impl ScatterAngleDensity {
 
     /// The density of a phase function given as a function of the scattering angle. Each cell's
     /// mean is an 8-point Gauss–Legendre quadrature over the cell.
-    pub fn from_fn(p: impl Fn(ScatterAngle) -> f32) -> Self {
+    fn from_fn(p: impl Fn(ScatterAngle) -> f32) -> Self {
         // Gauss–Legendre nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
         const X: [f64; 4] = [
             0.183_434_642_495_650,
