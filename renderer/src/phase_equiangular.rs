@@ -368,7 +368,7 @@ impl PointGlowLobe {
 mod tests {
     use super::*;
     use crate::phase::{FournierForand, henyey_greenstein};
-    use crate::testing::assert_chi_square;
+    use crate::testing::{assert_chi_square, simpson};
 
     /// q integrates to ∫ p dθ: against an independent adaptive Simpson quadrature of HG over θ
     /// (the analytic ∫ p sin θ dθ over the sphere = 1/(2π) checks the solid-angle normalisation
@@ -382,25 +382,7 @@ mod tests {
             let (g, c) = (g as f64, t.cos());
             (1.0 - g * g) / (4.0 * std::f64::consts::PI * (1.0 + g * g - 2.0 * g * c).powf(1.5))
         };
-        let n = 200_000;
-        let h = std::f64::consts::PI / n as f64;
-        let simpson = |f: &dyn Fn(f64) -> f64| {
-            (0..=n)
-                .map(|i| {
-                    let w = if i == 0 || i == n {
-                        1.0
-                    } else if i % 2 == 1 {
-                        4.0
-                    } else {
-                        2.0
-                    };
-                    w * f(i as f64 * h)
-                })
-                .sum::<f64>()
-                * h
-                / 3.0
-        };
-        let reference = simpson(&p);
+        let reference = simpson(p, 0.0, std::f64::consts::PI, 200_000);
         let total = table.integral(PI);
         assert!((total - reference).abs() < 1e-5 * reference, "{total} vs {reference}");
         // Solid-angle normalisation: Σ q_k ∫ sin θ over the cell ≈ 1/(2π).

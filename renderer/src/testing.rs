@@ -72,6 +72,20 @@ pub fn chi_square_1d(mut sample: impl FnMut(f32) -> f32, pdf: impl Fn(f32) -> f3
     assert_chi_square(&observed, &expected);
 }
 
+/// ∫ₐᵇ f by the composite Simpson rule on `n` (even) intervals, in f64: the reference
+/// quadrature of tests.
+pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    assert!(
+        n >= 2 && n % 2 == 0,
+        "Simpson's rule needs an even number of intervals, not {n}"
+    );
+    let h = (b - a) / n as f64;
+    let inner: f64 = (1..n)
+        .map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
+        .sum();
+    (f(a) + f(b) + inner) * h / 3.0
+}
+
 /// Pools cells with expected < 5, then fails if the chi-square p-value is below the significance.
 pub fn assert_chi_square(observed: &[f64], expected: &[f64]) {
     let total_expected: f64 = expected.iter().sum();

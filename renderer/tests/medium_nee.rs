@@ -23,6 +23,7 @@ use turbid_render::phase_equiangular::DEFAULT_UNIFORM_FRACTION;
 use turbid_render::rng::Sampler;
 use turbid_render::scene::Scene;
 use turbid_render::spectrum::{SampledWavelengths, Spectrum};
+use turbid_render::testing::simpson;
 use turbid_render::texture::Texture;
 
 const SIGMA_A: f32 = 0.15;
@@ -115,7 +116,6 @@ fn spot_single_scatter_quadrature_with(
     let theta_a = (-delta / d).atan();
     let theta_b = std::f64::consts::FRAC_PI_2 - 1e-9;
     let n = 400_000;
-    let h = (theta_b - theta_a) / n as f64;
     let f = |theta: f64| {
         let t = delta + d * theta.tan();
         let to_light = c - t * dir;
@@ -125,11 +125,7 @@ fn spot_single_scatter_quadrature_with(
         let i = INTENSITY as f64 * smoothstep(cos_o, cos_i, axis.dot(-to_light / r));
         (-sigma_t * t).exp() * sigma_s * p * i * (-sigma_t * r).exp() / (r * r) * d / theta.cos().powi(2)
     };
-    let mut sum = f(theta_a) + f(theta_b);
-    for i in 1..n {
-        sum += f(theta_a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    sum * h / 3.0
+    simpson(f, theta_a, theta_b, n)
 }
 
 /// Mean and standard error of the total radiance (R of the first wavelength: the medium is grey)

@@ -17,6 +17,7 @@ use turbid_render::phase::{FournierForand, PhaseFunction, henyey_greenstein};
 use turbid_render::rng::Sampler;
 use turbid_render::scene::Scene;
 use turbid_render::spectrum::{SampledWavelengths, Spectrum};
+use turbid_render::testing::simpson;
 use turbid_render::texture::Texture;
 
 fn camera() -> (Camera, Pose) {
@@ -138,7 +139,6 @@ fn single_scatter_quadrature(c: Vec3, sigma_t: f64, sigma_s: f64, g: f32, intens
     let theta_a = (-delta / d).atan();
     let theta_b = std::f64::consts::FRAC_PI_2 - 1e-9;
     let n = 200_000;
-    let h = (theta_b - theta_a) / n as f64;
     let f = |theta: f64| {
         let t = delta + d * theta.tan();
         let x = t * dir;
@@ -148,11 +148,7 @@ fn single_scatter_quadrature(c: Vec3, sigma_t: f64, sigma_s: f64, g: f32, intens
         let p = henyey_greenstein(cos as f32, g) as f64;
         (-sigma_t * t).exp() * sigma_s * p * intensity * (-sigma_t * r).exp() / (r * r) * d / theta.cos().powi(2)
     };
-    let mut sum = f(theta_a) + f(theta_b);
-    for i in 1..n {
-        sum += f(theta_a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    sum * h / 3.0
+    simpson(f, theta_a, theta_b, n)
 }
 
 fn point_light_scene(c: Vec3, sigma_a: f32, sigma_s: f32, g: f32) -> Scene {

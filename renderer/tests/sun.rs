@@ -16,6 +16,7 @@ use turbid_render::sun::solar::Sun;
 use turbid_render::sun::surface::WaterIndex;
 use turbid_render::sun::waves::{SeaParams, WaveField, WaveSpectrum, capillary_max_index};
 use turbid_render::sun::{SeaSurface, SunSky};
+use turbid_render::testing::simpson;
 
 fn sea(seed: u64) -> SeaParams {
     SeaParams {
@@ -633,27 +634,9 @@ fn jonswap_spectrum_peaks_at_its_peak_frequency_and_integrates_correctly() {
         let r = (-(w - wp).powi(2) / (2.0 * sigma * sigma * wp * wp)).exp();
         alpha * g * g / w.powi(5) * (-1.25 * (wp / w).powi(4)).exp() * (gamma as f64).powf(r)
     };
-    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64| -> f64 {
-        let n = 20_000;
-        let h = (b - a) / n as f64;
-        (0..=n)
-            .map(|i| {
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                w * f(a + i as f64 * h)
-            })
-            .sum::<f64>()
-            * h
-            / 3.0
-    };
     let (a, b) = (0.3 * wp, 6.0 * wp);
-    let ours = simpson(&|w| jonswap(w as f32, u, fetch, gamma) as f64, a, b);
-    let reference = simpson(&s_ref, a, b);
+    let ours = simpson(|w| jonswap(w as f32, u, fetch, gamma) as f64, a, b, 20_000);
+    let reference = simpson(s_ref, a, b, 20_000);
     assert!((ours / reference - 1.0).abs() < 1e-3, "{ours} vs {reference}");
     // The lattice of a 400 m tile up to index 256: k up to 4.02 rad/m.
     let tile = 400.0f32;
@@ -669,7 +652,7 @@ fn jonswap_spectrum_peaks_at_its_peak_frequency_and_integrates_correctly() {
             }
         }
     }
-    let band = simpson(&s_ref, 0.05 * wp, dispersion(m as f32 * dk) as f64);
+    let band = simpson(s_ref, 0.05 * wp, dispersion(m as f32 * dk) as f64, 20_000);
     println!(
         "JONSWAP U = {u} m/s, F = {} km: ω_p = {wp:.4} rad/s, lattice variance {lattice:.5} m², ∫S dω {band:.5} m²",
         fetch / 1000.0
