@@ -76,7 +76,7 @@ pub fn chi_square_1d(mut sample: impl FnMut(f32) -> f32, pdf: impl Fn(f32) -> f3
 /// quadrature of tests.
 pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
     assert!(
-        n >= 2 && n % 2 == 0,
+        n >= 2 && n.is_multiple_of(2),
         "Simpson's rule needs an even number of intervals, not {n}"
     );
     let h = (b - a) / n as f64;
