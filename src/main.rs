@@ -48,7 +48,25 @@ fn main() {
         Command::Export(args) => commands::export::run(args),
     };
     if let Err(err) = result {
-        eprintln!("error: {err:#}");
+        eprintln!("error: {}", error_message(&err));
         std::process::exit(1);
     }
+}
+
+/// The error and its causes joined by ": " (as anyhow's `{:#}`), leaving out a cause whose text
+/// the message already ends with: the library errors name the file and include the operating
+/// system's error, which is also their `source`, and would otherwise print it twice.
+fn error_message(err: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if msg.ends_with(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg
 }

@@ -279,6 +279,8 @@ fn bad_input_gets_a_clear_error() {
         o,
     ]));
     assert!(e.contains("nope.png"), "{e}");
+    // The operating system's error once, though it is both in the message and its source.
+    assert_eq!(e.matches("(os error 2)").count(), 1, "{e}");
     let junk = d.join("junk.png");
     std::fs::write(&junk, b"not a png").unwrap();
     let e = fails(&turbid(&["enhance", "dcp", junk.to_str().unwrap(), "--out", o]));

@@ -58,8 +58,11 @@ pub fn list_text() -> String {
         if a.params().is_empty() {
             s.push_str("    (no parameters)\n");
         }
-        for p in a.params() {
-            s.push_str(&format!("    --param {}={:<8} {}\n", p.name, p.default, p.doc));
+        // `name=default` padded to the algorithm's longest, so the explanations line up.
+        let settings: Vec<String> = a.params().iter().map(|p| format!("{}={}", p.name, p.default)).collect();
+        let width = settings.iter().map(String::len).max().unwrap_or(0);
+        for (p, setting) in a.params().iter().zip(&settings) {
+            s.push_str(&format!("    --param {setting:<width$}  {}\n", p.doc));
         }
     }
     s
@@ -77,7 +80,7 @@ fn image_ext(p: &Path) -> Option<String> {
 
 /// Reads an input image and checks it has R, G, B.
 fn read_rgb(path: &Path) -> anyhow::Result<Image> {
-    let img = Image::read(path).with_context(|| format!("cannot read input {}", path.display()))?;
+    let img = Image::read(path).context("cannot read input")?;
     for c in ["R", "G", "B"] {
         if img.plane(c).is_none() {
             bail!(
@@ -115,7 +118,7 @@ fn read_range(path: &Path, w: usize, h: usize) -> anyhow::Result<Vec<f32>> {
     if !is_exr(path) {
         bail!("{}: the range map must be an EXR (metres, linear)", path.display());
     }
-    let img = Image::read_exr(path).with_context(|| format!("cannot read range map {}", path.display()))?;
+    let img = Image::read_exr(path).context("cannot read range map")?;
     let plane = match img.plane("Z") {
         Some(p) => p.to_vec(),
         None if img.channel_count() == 1 => img.plane_at(0).to_vec(),
@@ -196,10 +199,8 @@ fn write_image(path: &Path, img: &Image, out: &Output, frame: usize) -> anyhow::
     match image_ext(path).as_deref() {
         Some("exr") => with_estimates(img.clone(), out, frame)?
             .write_exr(path)
-            .with_context(|| format!("cannot write {}", path.display())),
-        Some("png") => img
-            .write_png(path)
-            .with_context(|| format!("cannot write {}", path.display())),
+            .context("cannot write the output"),
+        Some("png") => img.write_png(path).context("cannot write the output"),
         _ => bail!("{}: the output must be .png or .exr", path.display()),
     }
 }
