@@ -105,10 +105,64 @@ enum GlowLobe<'a> {
 }
 
 /// The bounce distribution of a diffuse vertex: cosine-weighted about the shading normal, mixed
-/// with a [`GlowLobe`] when there is one.
+/// with the [`GlowLobe`] of one of the vertex's glow lights, chosen uniformly, when there are any.
+///
+/// The density is the marginal over that choice (Veach 1997 §9.2.4, the balance heuristic over
+/// all the lobes): (1 − q) cos/π + q · (1/n) Σₖ lobeₖ. With the chosen light's lobe alone in the
+/// denominator the estimator is still unbiased, but a cosine-sampled ray (or one from light 1's
+/// lobe) that passes next to light 2 then carries light 2's glow, ∝ 1/(distance of closest
+/// approach), at the cosine density: these were the fireflies of two-lamp scenes (the default
+/// `spot-seafloor.toml`).
 #[derive(Clone, Copy, Debug)]
 struct DiffuseSampling<'a> {
+    /// The lobe a bounce is drawn from with probability [`GLOW_LOBE_PROBABILITY`].
     lobe: GlowLobe<'a>,
+    /// Its index among `candidates`.
+    chosen: usize,
+    /// Every glow light's lobe at the vertex, for the marginal density.
+    candidates: GlowCandidates<'a>,
+}
+
+/// The glow lobes of the delta lights (and the sun) as seen from one diffuse vertex.
+#[derive(Clone, Copy, Debug)]
+struct GlowCandidates<'a> {
+    /// The vertex.
+    x: Vec3,
+    /// The scene's lights.
+    lights: &'a [Light],
+    /// Indices into `lights` of the glow lights.
+    glow_lights: &'a [usize],
+    /// Whether the sun is a candidate after them, and the axis of its lobe (none when there is no sun).
+    sun: Option<Option<Vec3>>,
+    /// The lobe shape of point and spot lights.
+    point_glow: &'a PointGlowLobe,
+}
+
+impl<'a> GlowCandidates<'a> {
+    /// How many candidates there are.
+    #[inline]
+    fn len(&self) -> usize {
+        self.glow_lights.len() + usize::from(self.sun.is_some())
+    }
+
+    /// Candidate `k`'s lobe.
+    #[inline]
+    fn lobe(&self, k: usize) -> GlowLobe<'a> {
+        let Some(&light) = self.glow_lights.get(k) else {
+            // The sun: its beam refracted into the water.
+            return match self.sun.flatten() {
+                Some(axis) => GlowLobe::HenyeyGreenstein(axis),
+                None => GlowLobe::None,
+            };
+        };
+        match &self.lights[light] {
+            Light::Point { position, .. } | Light::Spot { position, .. } => match (*position - self.x).try_normalize() {
+                Some(a) => GlowLobe::Point(a, self.point_glow),
+                None => GlowLobe::None,
+            },
+            Light::Directional { direction, .. } => GlowLobe::HenyeyGreenstein(-*direction),
+        }
+    }
 }
 
 impl DiffuseSampling<'_> {
@@ -118,18 +172,38 @@ impl DiffuseSampling<'_> {
         (1.0 - GLOW_LOBE_PROBABILITY) * cosine + GLOW_LOBE_PROBABILITY * lobe
     }
 
-    /// Solid-angle pdf of `wi` (unit) for shading normal `ns`.
+    /// The density of `wi` given that `lobe` was chosen: the cosine density, mixed with the lobe's.
     #[inline]
-    fn pdf(&self, ns: Vec3, wi: Vec3) -> f32 {
-        let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
-        match self.lobe {
+    fn component(lobe: GlowLobe, cosine: f32, wi: Vec3) -> f32 {
+        match lobe {
             GlowLobe::None => cosine,
             GlowLobe::HenyeyGreenstein(a) => Self::mixture(cosine, henyey_greenstein(wi.dot(a), GLOW_LOBE_G)),
             GlowLobe::Point(a, l) => Self::mixture(cosine, l.pdf(a, wi)),
         }
     }
 
-    /// A direction and its mixture pdf.
+    /// The marginal density of `wi` over the choice of lobe, the chosen one's component given.
+    #[inline]
+    fn marginal(&self, cosine: f32, wi: Vec3, chosen: f32) -> f32 {
+        let n = self.candidates.len();
+        if n <= 1 {
+            return chosen;
+        }
+        let others: f32 = (0..n)
+            .filter(|&k| k != self.chosen)
+            .map(|k| Self::component(self.candidates.lobe(k), cosine, wi))
+            .sum();
+        (chosen + others) / n as f32
+    }
+
+    /// Solid-angle pdf of `wi` (unit) for shading normal `ns`.
+    #[inline]
+    fn pdf(&self, ns: Vec3, wi: Vec3) -> f32 {
+        let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
+        self.marginal(cosine, wi, Self::component(self.lobe, cosine, wi))
+    }
+
+    /// A direction and its marginal pdf.
     #[inline]
     fn sample(&self, ns: Vec3, sampler: &mut Sampler) -> (Vec3, f32) {
         let u = sampler.next_2d();
@@ -142,7 +216,8 @@ impl DiffuseSampling<'_> {
             GlowLobe::Point(a, l) => {
                 // The lobe's pdf from the sampled angle (precise next to the axis).
                 let (wi, lobe) = l.sample(a, u);
-                (wi, Self::mixture(wi.dot(ns).max(0.0) / std::f32::consts::PI, lobe))
+                let cosine = wi.dot(ns).max(0.0) / std::f32::consts::PI;
+                (wi, self.marginal(cosine, wi, Self::mixture(cosine, lobe)))
             }
             GlowLobe::HenyeyGreenstein(a) => {
                 let wi = direction_around(a, sample_henyey_greenstein_cos(GLOW_LOBE_G, u.x), u.y);
@@ -383,29 +458,33 @@ impl<'s> Integrator<'s> {
     /// The bounce distribution at a diffuse surface point `x`.
     #[inline]
     fn diffuse_sampling(&self, x: Vec3, ctx: &mut PathContext) -> DiffuseSampling<'_> {
-        let n = self.glow_lights.len() + usize::from(self.glow_sun);
-        let none = DiffuseSampling { lobe: GlowLobe::None };
+        let candidates = GlowCandidates {
+            x,
+            lights: &self.scene.lights,
+            glow_lights: &self.glow_lights,
+            sun: self
+                .glow_sun
+                .then(|| self.scene.sun_sky.as_ref().map(|ss| -ss.beam_dir)),
+            point_glow: &self.point_glow,
+        };
+        let n = candidates.len();
         if n == 0 || ctx.in_clear || !ctx.coeffs.scatters() {
-            return none;
-        }
-        let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
-        let Some(&pick) = self.glow_lights.get(k) else {
-            // The sun: its beam refracted into the water.
-            return match &self.scene.sun_sky {
-                Some(ss) => DiffuseSampling {
-                    lobe: GlowLobe::HenyeyGreenstein(-ss.beam_dir),
+            return DiffuseSampling {
+                lobe: GlowLobe::None,
+                chosen: 0,
+                candidates: GlowCandidates {
+                    glow_lights: &[],
+                    sun: None,
+                    ..candidates
                 },
-                None => none,
             };
-        };
-        let lobe = match &self.scene.lights[pick] {
-            Light::Point { position, .. } | Light::Spot { position, .. } => match (*position - x).try_normalize() {
-                Some(a) => GlowLobe::Point(a, &self.point_glow),
-                None => GlowLobe::None,
-            },
-            Light::Directional { direction, .. } => GlowLobe::HenyeyGreenstein(-*direction),
-        };
-        DiffuseSampling { lobe }
+        }
+        let chosen = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        DiffuseSampling {
+            lobe: candidates.lobe(chosen),
+            chosen,
+            candidates,
+        }
     }
 
     /// A new direction of travel at a medium vertex `x` for a path arriving along `dir_in`: the
