@@ -44,8 +44,13 @@
 //! vertex in scattering water the bounce direction is therefore drawn from a one-sample mixture
 //! (Veach 1997 §9.2.4, balance heuristic): with probability 1 − q cosine-weighted, with
 //! probability q from a lobe about the direction toward one delta light chosen uniformly; the
-//! path weight is f cos / p_mix, so the estimator stays unbiased for any lobe, and p_mix is also
-//! the BSDF pdf in the MIS of area-light hits. For point and spot lights the lobe has the glow's
+//! path weight is f cos / p_mix, p_mix the marginal density over that choice (the cosine density
+//! mixed with the mean of every light's lobe), so the estimator stays unbiased for any lobe and
+//! each lamp's glow is sampled with a bounded weight whichever lobe was drawn; p_mix is also the
+//! BSDF pdf in the MIS of area-light hits. (With the chosen lobe's density alone, a cosine-sampled
+//! ray passing the other lamp of a two-lamp rig carried its glow at the cosine density: in the
+//! default `spot-seafloor.toml` at 64 spp that made 2.2 % of pixels twice their 5 × 5 median,
+//! 1.0 % with the marginal.) For point and spot lights the lobe has the glow's
 //! own shape, a density ∝ Q(ψ)/sin ψ with Q(ψ) = ∫_ψ^π p dθ ([`PointGlowLobe`]): the glow is
 //! singular like 1/ψ toward the lamp, and with Fournier–Forand particles most of it lies within a
 //! milliradian. For directional lights and the sun it is a Henyey–Greenstein lobe (g =
@@ -156,10 +161,12 @@ impl<'a> GlowCandidates<'a> {
             };
         };
         match &self.lights[light] {
-            Light::Point { position, .. } | Light::Spot { position, .. } => match (*position - self.x).try_normalize() {
-                Some(a) => GlowLobe::Point(a, self.point_glow),
-                None => GlowLobe::None,
-            },
+            Light::Point { position, .. } | Light::Spot { position, .. } => {
+                match (*position - self.x).try_normalize() {
+                    Some(a) => GlowLobe::Point(a, self.point_glow),
+                    None => GlowLobe::None,
+                }
+            }
             Light::Directional { direction, .. } => GlowLobe::HenyeyGreenstein(-*direction),
         }
     }
@@ -1146,5 +1153,84 @@ impl<'s> Integrator<'s> {
             li: sample.li * t,
             ..sample
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phase::PhaseFunction;
+    use crate::spectrum::Spectrum;
+
+    /// The bounce distribution of a diffuse vertex beside two lamps and a directional light samples
+    /// every lamp's glow with a bounded weight, and its density is the density of its samples.
+    ///
+    /// Each candidate's lobe is a normalised glow shape, and the marginal density is at least
+    /// (q/n) times each lobe, so lobeₖ(ω)/p(ω) ≤ n/q for every sample and every k: the glow of a
+    /// lamp the vertex did not choose is not weighted by the cosine density alone. (With the
+    /// chosen light's lobe alone as the density — the estimator before — a cosine-sampled ray
+    /// next to the other lamp had a weight ∝ 1/ψ, far beyond the bound.) And since ∫ lobeₖ = 1
+    /// over the sphere, the mean of lobeₖ/p over the samples is 1, within 4 standard errors
+    /// (fixed seed).
+    #[test]
+    fn diffuse_glow_sampling_bounds_every_lamps_glow() {
+        let density = ScatterAngleDensity::new(&PhaseFunction::HenyeyGreenstein { g: 0.9 });
+        let point_glow = PointGlowLobe::new(&density);
+        let lamp = |position: Vec3| Light::Point {
+            position,
+            intensity: 1.0,
+            spectrum: Spectrum::constant(1.0),
+        };
+        let lights = [
+            lamp(Vec3::new(0.4, 0.0, 0.5)),
+            lamp(Vec3::new(-0.3, 0.25, 0.2)),
+            Light::Directional {
+                direction: Vec3::new(0.2, 0.1, -1.0).normalize(),
+                irradiance: 1.0,
+                spectrum: Spectrum::constant(1.0),
+            },
+        ];
+        let glow_lights = [0, 1, 2];
+        let candidates = GlowCandidates {
+            x: Vec3::ZERO,
+            lights: &lights,
+            glow_lights: &glow_lights,
+            sun: None,
+            point_glow: &point_glow,
+        };
+        let n = candidates.len();
+        let ns = Vec3::Z;
+        // 1 % slack: the pdf of a lobe sample comes from its angle, lobe.pdf from its f32 direction.
+        let bound = n as f32 / GLOW_LOBE_PROBABILITY * 1.01;
+        let samples = 400_000;
+        let mut sampler = Sampler::new(17, 0, 0);
+        let mut sums = [0f64; 2];
+        let mut squares = [0f64; 2];
+        for _ in 0..samples {
+            let chosen = ((sampler.next_f32() * n as f32) as usize).min(n - 1);
+            let sampling = DiffuseSampling {
+                lobe: candidates.lobe(chosen),
+                chosen,
+                candidates,
+            };
+            let (wi, pdf) = sampling.sample(ns, &mut sampler);
+            assert!(pdf > 0.0, "{wi} has density {pdf}");
+            let relative = (pdf - sampling.pdf(ns, wi)).abs() / pdf;
+            assert!(relative < 0.02 || wi.dot(ns) < 0.0, "sample pdf {pdf} vs pdf() at {wi}");
+            for k in 0..2 {
+                let GlowLobe::Point(axis, lobe) = candidates.lobe(k) else {
+                    unreachable!("candidates 0 and 1 are lamps")
+                };
+                let ratio = lobe.pdf(axis, wi) / pdf;
+                assert!(ratio <= bound, "lamp {k}: lobe/p = {ratio} > {bound} at {wi}");
+                sums[k] += ratio as f64;
+                squares[k] += (ratio as f64).powi(2);
+            }
+        }
+        for k in 0..2 {
+            let mean = sums[k] / samples as f64;
+            let se = ((squares[k] / samples as f64 - mean * mean) / samples as f64).sqrt();
+            assert!((mean - 1.0).abs() < 4.0 * se, "lamp {k}: ∫ lobe = {mean} ± {se}, not 1");
+        }
     }
 }
