@@ -222,9 +222,11 @@ struct PathContext<'a> {
 /// How many lights' spectra a path caches.
 const CACHED_LIGHTS: usize = 8;
 
-// `WaterSurface`: a Fresnel reflection under the water surface at `x`, leaving along `dir_out`.
+// `Surface`: a hit, with the texture's value there ([`crate::texture::Texture::eval`]) when it
+// was looked up already. `WaterSurface`: a Fresnel reflection under the water surface at `x`,
+// leaving along `dir_out`.
 enum Vertex {
-    Surface(SurfaceHit),
+    Surface(SurfaceHit, Option<Vec3>),
     Medium { x: Vec3, dir_in: Vec3 },
     WaterSurface { x: Vec3, dir_out: Vec3 },
 }
@@ -525,14 +527,16 @@ impl<'s> Integrator<'s> {
 
         // Direct: the radiance leaving the first surface, attenuated by T(t_s).
         if let Some(h) = hit {
+            // The reflectance at the hit, looked up once for the albedo layer and the first vertex.
+            let albedo = self.first_hit_albedo(&h);
             let mut clean = self.emitted(&h, &ctx);
-            clean += self.radiance_from(Vertex::Surface(h), Vec4::ONE, 1, dir, &mut ctx);
+            clean += self.radiance_from(Vertex::Surface(h, Some(albedo)), Vec4::ONE, 1, dir, &mut ctx);
             out.clean = clean;
             out.direct = transmittance * clean;
             out.first_hit = Some(FirstHit {
                 range: h.t,
                 normal: h.ns,
-                albedo: self.first_hit_albedo(&h),
+                albedo,
             });
         } else if exit.is_finite()
             && let Some(ss) = &scene.sun_sky
@@ -619,12 +623,15 @@ impl<'s> Integrator<'s> {
             let last = depth >= s.max_depth;
             // Scatter at the vertex: NEE (surfaces; medium vertices had theirs in scatter_nee) and a new direction.
             let (origin, dir, prev_pdf) = match &v {
-                Vertex::Surface(h) => {
+                Vertex::Surface(h, known_rgb) => {
                     let mesh = &scene.geometry.meshes[h.mesh as usize];
                     match &scene.materials[mesh.material] {
                         Material::Diffuse { albedo } => {
                             ctx.specular_chain = false;
-                            let rho = albedo.reflectance(h.uv, h.p, &ctx.basis, &ctx.wl);
+                            let rho = match known_rgb {
+                                Some(rgb) => albedo.reflectance_given(*rgb, h.uv, &ctx.basis, &ctx.wl),
+                                None => albedo.reflectance(h.uv, h.p, &ctx.basis, &ctx.wl),
+                            };
                             let sampling = self.diffuse_sampling(h.p, ctx);
                             l += beta * rho * self.surface_nee(h, &sampling, last, ctx);
                             if last {
@@ -757,7 +764,7 @@ impl<'s> Integrator<'s> {
                 };
                 l += beta * le * w;
             }
-            v = Vertex::Surface(h);
+            v = Vertex::Surface(h, None);
             depth += 1;
             if beta.max_element() <= 0.0 {
                 break;

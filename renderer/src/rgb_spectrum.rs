@@ -29,7 +29,12 @@ fn basis() -> &'static [Vec3] {
 /// (b_r, b_g, b_b) at `lambda` nm, linearly interpolated, clamped to the table's ends.
 #[inline]
 pub fn basis_at(lambda: f32) -> Vec3 {
-    let b = basis();
+    basis_in(basis(), lambda)
+}
+
+/// [`basis_at`] in the table `b` (looked up once for several wavelengths).
+#[inline(always)]
+fn basis_in(b: &[Vec3], lambda: f32) -> Vec3 {
     let x = ((lambda - LAMBDA_MIN) / STEP_NM).max(0.0);
     let i = (x as usize).min(b.len() - 2);
     let f = (x - i as f32).min(1.0);
@@ -52,8 +57,10 @@ pub struct RgbBasis {
 
 impl RgbBasis {
     /// The basis at `wl`.
+    #[inline]
     pub fn new(wl: &SampledWavelengths) -> Self {
-        let v: [Vec3; 4] = std::array::from_fn(|i| basis_at(wl.lambda[i]));
+        let b = basis();
+        let v: [Vec3; 4] = std::array::from_fn(|i| basis_in(b, wl.lambda[i]));
         Self {
             r: Vec4::new(v[0].x, v[1].x, v[2].x, v[3].x),
             g: Vec4::new(v[0].y, v[1].y, v[2].y, v[3].y),

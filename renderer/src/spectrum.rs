@@ -271,31 +271,82 @@ impl PiecewiseLinear {
 
 /// A spectrum prepared for evaluation at many wavelengths (the medium's coefficients and the
 /// lights, sampled once per path): a tabulated spectrum keeps, for each 1 nm bin of the rendered
-/// range, the last table point at or below the bin's start, so that finding the interval of λ is
-/// a step or two forward instead of a binary search. Values are bit-identical to
-/// [`Spectrum::eval`] (the same interval, the same formula).
+/// range, what every wavelength in the bin evaluates to — a constant beyond the table's ends, or
+/// the one table interval that holds the whole bin, with its end points and width — so that a
+/// lookup is one load and the interpolation, without a search. Bins that hold a table point
+/// strictly inside (or the first or last point) search forward from the last point at or below
+/// the bin's start. Values are bit-identical to [`Spectrum::eval`] (the same interval, the same
+/// formula, the width w_{i+1} − w_i being the same f32 difference).
 #[derive(Clone, Debug)]
 pub struct SpectrumLookup {
     spectrum: Spectrum,
-    /// For a tabulated spectrum: the table index to start from, per 1 nm bin from [`LAMBDA_MIN`].
-    start: Vec<u32>,
+    /// For a tabulated spectrum: each 1 nm bin from [`LAMBDA_MIN`].
+    bins: Vec<LookupBin>,
+}
+
+/// How a wavelength in one 1 nm bin [λ₀, λ₀ + 1) of a [`SpectrumLookup`] is evaluated.
+#[derive(Clone, Copy, Debug)]
+enum LookupBin {
+    /// The whole bin lies at or beyond an end of the table: that end's value.
+    Constant(f32),
+    /// The whole bin lies inside the interval [w, w + dw) of the table, with values v0, v1 at its ends.
+    Segment {
+        /// The interval's first wavelength w_i.
+        w: f32,
+        /// Its width w_{i+1} − w_i.
+        dw: f32,
+        /// v_i.
+        v0: f32,
+        /// v_{i+1}.
+        v1: f32,
+    },
+    /// A table point inside the bin: search forward from table index `start`.
+    Search {
+        /// The last table point at or below the bin's start (0 if none).
+        start: u32,
+    },
 }
 
 impl SpectrumLookup {
     /// The lookup of `spectrum`.
     pub fn new(spectrum: &Spectrum) -> Self {
-        let start = match spectrum {
-            Spectrum::Tabulated(t) => (0..=(LAMBDA_MAX - LAMBDA_MIN) as usize)
-                .map(|k| {
-                    let l = LAMBDA_MIN + k as f32;
-                    t.wavelengths.partition_point(|&x| x <= l).saturating_sub(1) as u32
-                })
-                .collect(),
+        let bins = match spectrum {
+            Spectrum::Tabulated(t) => {
+                let (w, v) = (&t.wavelengths, &t.values);
+                let n = w.len();
+                (0..=(LAMBDA_MAX - LAMBDA_MIN) as usize)
+                    .map(|k| {
+                        // Every λ of the bin is in [a, a + 1) (λ − LAMBDA_MIN is exact there).
+                        let a = LAMBDA_MIN + k as f32;
+                        let b = a + 1.0;
+                        // Table points at or below a; none in (a, a + 1) means one interval for the bin.
+                        let below = w.partition_point(|&x| x <= a);
+                        let inside = w.partition_point(|&x| x < b) > below;
+                        if b <= w[0] {
+                            LookupBin::Constant(v[0])
+                        } else if a >= w[n - 1] {
+                            LookupBin::Constant(v[n - 1])
+                        } else if !inside && w[0] < a && b <= w[n - 1] {
+                            let i = below - 1;
+                            LookupBin::Segment {
+                                w: w[i],
+                                dw: w[i + 1] - w[i],
+                                v0: v[i],
+                                v1: v[i + 1],
+                            }
+                        } else {
+                            LookupBin::Search {
+                                start: below.saturating_sub(1) as u32,
+                            }
+                        }
+                    })
+                    .collect()
+            }
             _ => Vec::new(),
         };
         Self {
             spectrum: spectrum.clone(),
-            start,
+            bins,
         }
     }
 
@@ -305,6 +356,18 @@ impl SpectrumLookup {
         let Spectrum::Tabulated(t) = &self.spectrum else {
             return self.spectrum.eval(lambda);
         };
+        let x = lambda - LAMBDA_MIN;
+        // x < 0 and NaN go to the table's own evaluation.
+        let bin = if x >= 0.0 { self.bins.get(x as usize) } else { None };
+        let start = match bin {
+            Some(&LookupBin::Constant(v)) => return v,
+            Some(&LookupBin::Segment { w, dw, v0, v1 }) => {
+                let f = (lambda - w) / dw;
+                return v0 * (1.0 - f) + v1 * f;
+            }
+            Some(&LookupBin::Search { start }) => start as usize,
+            None => return t.eval(lambda),
+        };
         let (w, v) = (&t.wavelengths, &t.values);
         let n = w.len();
         if lambda <= w[0] {
@@ -313,11 +376,7 @@ impl SpectrumLookup {
         if lambda >= w[n - 1] {
             return v[n - 1];
         }
-        let x = lambda - LAMBDA_MIN;
-        if !(x >= 0.0) {
-            return t.eval(lambda);
-        }
-        let mut i = self.start.get(x as usize).map_or(0, |&i| i as usize);
+        let mut i = start;
         // w[0] < λ < w[n − 1] here, so the interval [w[i], w[i + 1]) holding λ exists.
         while i + 2 < n && w[i + 1] <= lambda {
             i += 1;
@@ -428,6 +487,15 @@ mod tests {
             ),
             Spectrum::Tabulated(PiecewiseLinear::new(vec![300.0, 900.0], vec![0.0, 1.0]).unwrap()),
             Spectrum::Tabulated(PiecewiseLinear::new(vec![550.0], vec![0.7]).unwrap()),
+            // Table points on the 1 nm grid, at the range's ends and one bin apart.
+            Spectrum::Tabulated(
+                PiecewiseLinear::new(
+                    vec![380.0, 381.0, 382.0, 450.0, 450.5, 451.0, 719.0, 720.0],
+                    vec![0.3, 0.1, 0.9, 0.4, 0.8, 0.2, 0.6, 0.5],
+                )
+                .unwrap(),
+            ),
+            Spectrum::Tabulated(PiecewiseLinear::new(vec![500.0], vec![0.25]).unwrap()),
             crate::illuminant::by_name("led-b3").unwrap(),
             Spectrum::Blackbody { kelvin: 3200.0 },
             Spectrum::Rgb { rgb: [0.2, 0.5, 0.9] },
@@ -442,6 +510,13 @@ mod tests {
             }
             for l in [LAMBDA_MIN, LAMBDA_MAX, 390.25, 390.5, 600.0, 600.01] {
                 assert_eq!(lut.eval(l).to_bits(), s.eval(l).to_bits(), "{s:?} at {l}");
+            }
+            // Every bin edge and its neighbouring floats (the edges of the per-bin cases).
+            for k in 0..=(LAMBDA_MAX - LAMBDA_MIN) as u32 + 2 {
+                let e = LAMBDA_MIN + k as f32;
+                for l in [f32::from_bits(e.to_bits() - 1), e, f32::from_bits(e.to_bits() + 1)] {
+                    assert_eq!(lut.eval(l).to_bits(), s.eval(l).to_bits(), "{s:?} at {l}");
+                }
             }
         }
     }

@@ -110,6 +110,16 @@ impl Texture {
             _ => basis.reflectance(self.eval(uv, p)),
         }
     }
+
+    /// [`Self::reflectance`] at a point where the texture's value `rgb` = [`Self::eval`] is known
+    /// already (the same spectrum, without a second lookup).
+    #[inline]
+    pub fn reflectance_given(&self, rgb: Vec3, uv: Vec2, basis: &RgbBasis, wl: &SampledWavelengths) -> SampledSpectrum {
+        match self {
+            Texture::ColorChecker => ColorChecker::get().sample(uv, wl),
+            _ => basis.reflectance(rgb),
+        }
+    }
 }
 
 #[cfg(test)]
