@@ -228,18 +228,31 @@ impl WatertightRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if dir[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let axis = |k: usize| Vec3A::AXES[k];
-        let (sx, sy, sz) = (dir[kx] / dir[kz], dir[ky] / dir[kz], 1.0 / dir[kz]);
+        let d = dir.to_array();
+        let dz = d[kz];
+        // The two axes after kz, swapped when the ray runs down kz (to keep the winding).
+        let (kx, ky) = match (kz, dz < 0.0) {
+            (0, false) => (1, 2),
+            (0, true) => (2, 1),
+            (1, false) => (2, 0),
+            (1, true) => (0, 2),
+            (_, false) => (0, 1),
+            (_, true) => (1, 0),
+        };
+        let (sx, sy, sz) = (d[kx] / dz, d[ky] / dz, 1.0 / dz);
+        // e_k − s e_kz written out: 1 at k, 0 − s at kz, +0 at the third axis (the same bits as
+        // the vector expression for finite s: 1 − s·0 = 1 and 0 − s·0 = +0).
+        let row = |k: usize, s: f32| {
+            let mut r = [0.0f32; 3];
+            r[k] = 1.0;
+            r[kz] = 0.0 - s;
+            Vec3A::from_array(r)
+        };
         Self {
             origin: origin.into(),
-            row_x: axis(kx) - sx * axis(kz),
-            row_y: axis(ky) - sy * axis(kz),
-            row_z: axis(kz),
+            row_x: row(kx, sx),
+            row_y: row(ky, sy),
+            row_z: Vec3A::AXES[kz],
             sz,
         }
     }

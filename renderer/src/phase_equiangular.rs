@@ -63,7 +63,16 @@ pub struct ScatterAngleDensity {
     q: Vec<f32>,
     /// ∫₀^{θ_k} q dθ at each cell edge (K + 1 values).
     cdf: Vec<f64>,
+    /// Where the search of [`Self::invert`] starts: for G equal steps c_g = g · cdf_K / G of the
+    /// integral, the number of edges with cdf ≤ c_g (G + 1 values; empty if the cdf is not finite
+    /// and non-decreasing).
+    guide: Vec<u32>,
+    /// G / cdf_K.
+    guide_scale: f64,
 }
+
+/// Steps of [`ScatterAngleDensity`]'s search guide.
+const GUIDE_STEPS: usize = 1024;
 
 /// θ at cell edge `k`.
 #[inline]
@@ -76,6 +85,61 @@ fn edge(k: usize) -> f64 {
 #[inline]
 fn cell(theta: f32) -> usize {
     (((theta * (1.0 / PI)).max(0.0).sqrt() * CELLS as f32) as usize).min(CELLS - 1)
+}
+
+/// A bound on the relative error of [`angle_estimate`] against libm's `atan2f`, with a wide
+/// margin: both are within a few units in the last place (2⁻²² relative, 2.4·10⁻⁷) of the true
+/// angle; the test `angle_cells_match_atan2f` measures the largest difference.
+const ANGLE_ESTIMATE_TOLERANCE: f32 = 1e-5;
+
+/// atan2(y, x) for y ≥ 0 by the polynomial [`atan`] of y/|x|, in [0, π] (NaN for 0/0 and ∞/∞).
+#[inline]
+fn angle_estimate(y: f32, x: f32) -> f32 {
+    let a = atan(y / x.abs());
+    if x.is_sign_negative() { PI - a } else { a }
+}
+
+/// The cell edges as `cell` rounds them: entry k (1 ≤ k < K) is the smallest f32 θ with
+/// `cell(θ)` ≥ k; entry 0 is −∞ and entry K is +∞. `cell` is monotone (each of its steps is), so
+/// `cell(θ)` = k exactly when entry k ≤ θ < entry k + 1.
+fn cell_thresholds() -> &'static [f32] {
+    static THRESHOLDS: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    THRESHOLDS.get_or_init(|| {
+        let mut t = vec![f32::NEG_INFINITY; CELLS + 1];
+        for (k, tk) in t.iter_mut().enumerate().take(CELLS).skip(1) {
+            // Bisection over the bit patterns of non-negative floats (ordered as the values).
+            let (mut lo, mut hi) = (0u32, 4.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if cell(f32::from_bits(mid)) >= k {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *tk = f32::from_bits(lo);
+        }
+        t[CELLS] = f32::INFINITY;
+        t
+    })
+}
+
+/// `cell(y.atan2(x))` for y ≥ 0, without the libm call where it is decided already: when
+/// [`angle_estimate`] ± its error bound lies within one cell ([`cell_thresholds`]), the angle libm
+/// would return lies in that cell too. Elsewhere (about 1 % of directions, those within 10⁻⁵
+/// relative of a cell edge, and NaN estimates) `atan2f` itself decides. The estimate's special
+/// cases agree with `atan2f` within the bound: x = ±0 gives π/2, y = 0 gives 0 or π, an
+/// overflowing y/x π/2, an underflowing one 0 or π.
+#[inline]
+fn angle_cell(y: f32, x: f32) -> usize {
+    let a = angle_estimate(y, x);
+    let e = ANGLE_ESTIMATE_TOLERANCE * a + 1e-12;
+    let k = cell(a);
+    let t = cell_thresholds();
+    if t[k] <= a - e && a + e < t[k + 1] {
+        return k;
+    }
+    cell(y.atan2(x))
 }
 
 impl ScatterAngleDensity {
@@ -123,7 +187,45 @@ impl ScatterAngleDensity {
             q.push(mean as f32);
             cdf.push(cdf[k] + mean * (hi - lo));
         }
-        Self { q, cdf }
+        Self::from_cells(q, cdf)
+    }
+
+    /// The density of cell means `q` with running integral `cdf`, and its search guide.
+    fn from_cells(q: Vec<f32>, cdf: Vec<f64>) -> Self {
+        let total = cdf[CELLS];
+        let sorted = cdf.iter().all(|c| c.is_finite()) && cdf.windows(2).all(|w| w[0] <= w[1]);
+        let (guide, guide_scale) = if sorted && total > 0.0 {
+            let guide = (0..=GUIDE_STEPS)
+                .map(|g| cdf.partition_point(|&x| x <= g as f64 * total / GUIDE_STEPS as f64) as u32)
+                .collect();
+            (guide, GUIDE_STEPS as f64 / total)
+        } else {
+            (Vec::new(), 0.0)
+        };
+        Self {
+            q,
+            cdf,
+            guide,
+            guide_scale,
+        }
+    }
+
+    /// `self.cdf.partition_point(|&x| x <= c)` (the number of edges with cdf ≤ c), searching only
+    /// between two guide entries when they bracket it (cdf[lo − 1] ≤ c < cdf[hi]: the cdf does
+    /// not decrease, so the partition point lies in [lo, hi]), else the whole table.
+    #[inline]
+    fn partition(&self, c: f64) -> usize {
+        if !self.guide.is_empty() {
+            // NaN and negative c go to step 0, which the bracket test then rejects or accepts.
+            let g = ((c * self.guide_scale) as usize).min(GUIDE_STEPS - 1);
+            let (lo, hi) = (self.guide[g] as usize, self.guide[g + 1] as usize);
+            let above_lo = lo == 0 || self.cdf[lo - 1] <= c;
+            let below_hi = hi >= self.cdf.len() || self.cdf[hi] > c;
+            if above_lo && below_hi {
+                return lo + self.cdf[lo..hi].partition_point(|&x| x <= c);
+            }
+        }
+        self.cdf.partition_point(|&x| x <= c)
     }
 
     /// q(θ) per radian.
@@ -148,7 +250,7 @@ impl ScatterAngleDensity {
     /// [`Self::invert`] in f64, with the cell the angle lies in.
     #[inline]
     fn invert_in_cell(&self, c: f64) -> (usize, f64) {
-        let k = self.cdf.partition_point(|&x| x <= c).clamp(1, CELLS) - 1;
+        let k = self.partition(c).clamp(1, CELLS) - 1;
         let (lo, hi) = (edge(k), edge(k + 1));
         let q = f64::from(self.q[k]);
         let theta = if q > 0.0 { lo + (c - self.cdf[k]) / q } else { lo };
@@ -325,10 +427,10 @@ impl PointGlowLobe {
         }
         let z = cdf[CELLS];
         Self {
-            psi: ScatterAngleDensity {
-                q: g.iter().map(|&v| (v / z) as f32).collect(),
-                cdf: cdf.iter().map(|&v| v / z).collect(),
-            },
+            psi: ScatterAngleDensity::from_cells(
+                g.iter().map(|&v| (v / z) as f32).collect(),
+                cdf.iter().map(|&v| v / z).collect(),
+            ),
         }
     }
 
@@ -353,8 +455,9 @@ impl PointGlowLobe {
     #[inline]
     pub fn pdf(&self, axis: Vec3, wi: Vec3) -> f32 {
         // sin ψ = |axis × wi| and ψ = atan2(sin, cos): precise both near 0 and near π.
+        // The density only needs the cell of ψ ([`angle_cell`], the same as `pdf_at`'s).
         let sin = axis.cross(wi).length();
-        self.pdf_at(sin.atan2(axis.dot(wi)), sin)
+        self.psi.q[angle_cell(sin, axis.dot(wi))] / (2.0 * PI * sin.max(1e-12))
     }
 
     /// The solid-angle pdf at angle `psi` from the axis, given sin ψ.
@@ -395,6 +498,33 @@ mod tests {
             let q = table.density(theta);
             let exact = henyey_greenstein(theta.cos(), g);
             assert!((q - exact).abs() < 5e-3 * exact, "θ = {theta}: {q} vs {exact}");
+        }
+    }
+
+    /// The guided search finds the same cell as a binary search of the whole table, for integrals
+    /// at and next to every cell edge, random ones, and out of range (negative, beyond the total,
+    /// NaN), in the forward-peaked FF table and in the glow lobe's (whose first cells are empty).
+    #[test]
+    fn the_guided_search_is_the_full_search() {
+        let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
+        let table = ScatterAngleDensity::new(&PhaseFunction::FournierForand(ff));
+        let lobe = PointGlowLobe::new(&table);
+        let mut s = crate::rng::Sampler::new(4, 0, 0);
+        for t in [&table, &lobe.psi] {
+            assert!(!t.guide.is_empty());
+            let total = t.cdf[CELLS];
+            let mut cs: Vec<f64> = vec![-1.0, 0.0, total, 2.0 * total, f64::NAN, f64::INFINITY];
+            for &c in &t.cdf {
+                cs.extend([c, c.next_down(), c.next_up()]);
+            }
+            for g in 0..=GUIDE_STEPS {
+                let c = g as f64 * total / GUIDE_STEPS as f64;
+                cs.extend([c, c.next_down(), c.next_up()]);
+            }
+            cs.extend((0..100_000).map(|_| f64::from(s.next_f32()) * total));
+            for c in cs {
+                assert_eq!(t.partition(c), t.cdf.partition_point(|&x| x <= c), "c = {c}");
+            }
         }
     }
 
@@ -476,6 +606,72 @@ mod tests {
     /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
     /// the sphere; [`crate::testing::assert_chi_square`] (p > 10⁻³). The shared
     /// `chi_square_sphere` bins uniformly in cos ψ, which puts the lobe's peak in one bin.
+    /// [`angle_cell`] is the cell of libm's `atan2f` for every pair tried: random directions, and
+    /// angles at every cell edge and a few floats either side (where the estimate must defer to
+    /// libm), at several scales of (y, x). The estimate's largest relative difference from `atan2f`
+    /// stays 10 times below the tolerance, and most pairs are decided without libm.
+    #[test]
+    fn angle_cells_match_atan2f() {
+        let mut pairs = Vec::new();
+        let mut s = crate::rng::Sampler::new(3, 0, 0);
+        for _ in 0..200_000 {
+            let a = crate::sampling::uniform_sphere(s.next_2d());
+            let w = crate::sampling::uniform_sphere(s.next_2d());
+            pairs.push((a.cross(w).length(), a.dot(w)));
+        }
+        for k in 1..CELLS {
+            let theta = edge(k) as f32;
+            for d in -3i32..=3 {
+                let t = f32::from_bits(theta.to_bits().wrapping_add_signed(d));
+                let (y, x) = (t.sin(), t.cos());
+                for scale in [1.0f32, 0.37, 3.1] {
+                    pairs.push((y * scale, x * scale));
+                }
+            }
+        }
+        let big = f32::MAX;
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-30,
+            -1e-30,
+            1e-45,
+            big,
+            -big,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for x in specials {
+            for y in [0.0, 1.0, 1e-30, 1e-45, big, f32::INFINITY, f32::NAN] {
+                pairs.push((y, x));
+            }
+            pairs.push((1.0, f32::NAN));
+        }
+        let (mut worst, mut decided) = (0.0f32, 0usize);
+        for &(y, x) in &pairs {
+            let exact = y.atan2(x);
+            assert_eq!(angle_cell(y, x), cell(exact), "atan2({y}, {x}) = {exact}");
+            if y > 0.0 && x != 0.0 && exact > 1e-30 {
+                worst = worst.max((angle_estimate(y, x) - exact).abs() / exact);
+                let a = angle_estimate(y, x);
+                let e = ANGLE_ESTIMATE_TOLERANCE * a + 1e-12;
+                decided += usize::from(cell(a - e) == cell(a + e));
+            }
+        }
+        // The thresholds are the edges of `cell`'s steps.
+        let t = cell_thresholds();
+        for k in 1..CELLS {
+            assert!(cell(t[k]) == k && cell(t[k].next_down()) == k - 1, "edge {k}: {}", t[k]);
+        }
+        assert!(
+            worst < 0.1 * ANGLE_ESTIMATE_TOLERANCE,
+            "largest relative difference {worst:e}"
+        );
+        assert!(decided > 200_000 * 9 / 10, "{decided} of {} decided", pairs.len());
+    }
+
     #[test]
     fn the_glow_lobe_samples_its_pdf() {
         let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
