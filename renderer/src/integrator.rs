@@ -219,6 +219,17 @@ struct PathContext<'a> {
     specular_chain: bool,
 }
 
+/// A uniform choice among `n` ≥ 1 from u ∈ [0, 1): ⌊u n⌋ clamped to n − 1, which is 0 for n = 1
+/// without the arithmetic (the caller still draws u, so the random stream is the same).
+#[inline(always)]
+fn uniform_index(u: f32, n: usize) -> usize {
+    if n == 1 {
+        0
+    } else {
+        ((u * n as f32) as usize).min(n - 1)
+    }
+}
+
 /// How many lights' spectra a path caches.
 const CACHED_LIGHTS: usize = 8;
 
@@ -390,7 +401,7 @@ impl<'s> Integrator<'s> {
         if n == 0 || ctx.in_clear || !ctx.coeffs.scatters() {
             return none;
         }
-        let k = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let k = uniform_index(ctx.sampler.next_f32(), n);
         let Some(&pick) = self.glow_lights.get(k) else {
             // The sun: its beam refracted into the water.
             return match &self.scene.sun_sky {
@@ -427,7 +438,7 @@ impl<'s> Integrator<'s> {
     ) -> Option<(Vec3, SampledSpectrum, f32)> {
         let phase = &self.scene.medium.phase;
         let n = self.medium_glow_lights.len();
-        let pick = (n > 0).then(|| self.medium_glow_lights[((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1)]);
+        let pick = (n > 0).then(|| self.medium_glow_lights[uniform_index(ctx.sampler.next_f32(), n)]);
         let u = ctx.sampler.next_2d();
         let Some(pick) = pick else {
             let ps = phase.sample(&ctx.wl, dir_in, u);
@@ -796,7 +807,7 @@ impl<'s> Integrator<'s> {
             return Vec4::ZERO;
         }
         let last = depth >= self.settings.max_depth;
-        let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let pick = uniform_index(ctx.sampler.next_f32(), n);
         let equiangular_on = |a: f32, b: f32, light: Vec3| {
             PhaseEquiangular::new(
                 origin,
@@ -930,7 +941,7 @@ impl<'s> Integrator<'s> {
         if n == 0 {
             return Vec4::ZERO;
         }
-        let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let pick = uniform_index(ctx.sampler.next_f32(), n);
         let x = h.p + h.ng * ray_epsilon(h.p);
         let Some(ls) = self.sample_light(pick, x, ctx) else {
             return Vec4::ZERO;

@@ -351,14 +351,18 @@ impl SpectrumLookup {
     }
 
     /// The value at `lambda` nm, as [`Spectrum::eval`].
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, lambda: f32) -> f32 {
         let Spectrum::Tabulated(t) = &self.spectrum else {
             return self.spectrum.eval(lambda);
         };
         let x = lambda - LAMBDA_MIN;
-        // x < 0 and NaN go to the table's own evaluation.
-        let bin = if x >= 0.0 { self.bins.get(x as usize) } else { None };
+        // x < 0 and NaN go to the table's own evaluation; the bins end long before i32::MAX.
+        let bin = if x >= 0.0 {
+            self.bins.get(x as i32 as usize)
+        } else {
+            None
+        };
         let start = match bin {
             Some(&LookupBin::Constant(v)) => return v,
             Some(&LookupBin::Segment { w, dw, v0, v1 }) => {
