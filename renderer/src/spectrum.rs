@@ -394,7 +394,10 @@ impl SpectrumLookup {
     pub fn sample(&self, wl: &SampledWavelengths) -> SampledSpectrum {
         match &self.spectrum {
             Spectrum::Constant { value } => Vec4::splat(*value),
-            _ => at_wavelengths(wl, |l| self.eval(l)),
+            _ => {
+                let l = wl.lambda;
+                Vec4::new(self.eval(l.x), self.eval(l.y), self.eval(l.z), self.eval(l.w))
+            }
         }
     }
 }
