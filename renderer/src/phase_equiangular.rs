@@ -662,8 +662,8 @@ mod tests {
         }
         // The thresholds are the edges of `cell`'s steps.
         let t = cell_thresholds();
-        for k in 1..CELLS {
-            assert!(cell(t[k]) == k && cell(t[k].next_down()) == k - 1, "edge {k}: {}", t[k]);
+        for (k, &tk) in t.iter().enumerate().take(CELLS).skip(1) {
+            assert!(cell(tk) == k && cell(tk.next_down()) == k - 1, "edge {k}: {tk}");
         }
         assert!(
             worst < 0.1 * ANGLE_ESTIMATE_TOLERANCE,
