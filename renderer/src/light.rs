@@ -209,6 +209,7 @@ pub fn sample_spot_emission(axis: Vec3, cos_inner: f32, cos_outer: f32, u: Vec2)
 ///
 /// `None` when the segment misses the cone. Only for `cos_angle` > 0 (half-angles below 90°, the
 /// cone is convex); for wider cones the whole segment is returned.
+#[inline]
 pub fn cone_interval(
     origin: Vec3,
     dir: Vec3,

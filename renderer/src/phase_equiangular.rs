@@ -84,7 +84,9 @@ fn edge(k: usize) -> f64 {
 /// The cell holding θ.
 #[inline]
 fn cell(theta: f32) -> usize {
-    (((theta * (1.0 / PI)).max(0.0).sqrt() * CELLS as f32) as usize).min(CELLS - 1)
+    // The scaled root is never NaN or negative (max maps NaN to 0), so the saturating i32
+    // conversion gives the same index as one to usize, in fewer instructions.
+    (((theta * (1.0 / PI)).max(0.0).sqrt() * CELLS as f32) as i32).min(CELLS as i32 - 1) as usize
 }
 
 /// A bound on the relative error of [`angle_estimate`] against libm's `atan2f`, with a wide
