@@ -301,12 +301,25 @@ struct PathContext<'a> {
     specular_chain: bool,
 }
 
+/// A uniform choice among `n` ≥ 1 from u ∈ [0, 1): ⌊u n⌋ clamped to n − 1, which is 0 for n = 1
+/// without the arithmetic (the caller still draws u, so the random stream is the same).
+#[inline(always)]
+fn uniform_index(u: f32, n: usize) -> usize {
+    if n == 1 {
+        0
+    } else {
+        ((u * n as f32) as usize).min(n - 1)
+    }
+}
+
 /// How many lights' spectra a path caches.
 const CACHED_LIGHTS: usize = 8;
 
-// `WaterSurface`: a Fresnel reflection under the water surface at `x`, leaving along `dir_out`.
+// `Surface`: a hit, with the texture's value there ([`crate::texture::Texture::eval`]) when it
+// was looked up already. `WaterSurface`: a Fresnel reflection under the water surface at `x`,
+// leaving along `dir_out`.
 enum Vertex {
-    Surface(SurfaceHit),
+    Surface(SurfaceHit, Option<Vec3>),
     Medium { x: Vec3, dir_in: Vec3 },
     WaterSurface { x: Vec3, dir_out: Vec3 },
 }
@@ -486,7 +499,7 @@ impl<'s> Integrator<'s> {
                 },
             };
         }
-        let chosen = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let chosen = uniform_index(ctx.sampler.next_f32(), n);
         DiffuseSampling {
             lobe: candidates.lobe(chosen),
             chosen,
@@ -511,7 +524,7 @@ impl<'s> Integrator<'s> {
     ) -> Option<(Vec3, SampledSpectrum, f32)> {
         let phase = &self.scene.medium.phase;
         let n = self.medium_glow_lights.len();
-        let pick = (n > 0).then(|| self.medium_glow_lights[((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1)]);
+        let pick = (n > 0).then(|| self.medium_glow_lights[uniform_index(ctx.sampler.next_f32(), n)]);
         let u = ctx.sampler.next_2d();
         let Some(pick) = pick else {
             let ps = phase.sample(&ctx.wl, dir_in, u);
@@ -611,14 +624,16 @@ impl<'s> Integrator<'s> {
 
         // Direct: the radiance leaving the first surface, attenuated by T(t_s).
         if let Some(h) = hit {
+            // The reflectance at the hit, looked up once for the albedo layer and the first vertex.
+            let albedo = self.first_hit_albedo(&h);
             let mut clean = self.emitted(&h, &ctx);
-            clean += self.radiance_from(Vertex::Surface(h), Vec4::ONE, 1, dir, &mut ctx);
+            clean += self.radiance_from(Vertex::Surface(h, Some(albedo)), Vec4::ONE, 1, dir, &mut ctx);
             out.clean = clean;
             out.direct = transmittance * clean;
             out.first_hit = Some(FirstHit {
                 range: h.t,
                 normal: h.ns,
-                albedo: self.first_hit_albedo(&h),
+                albedo,
             });
         } else if exit.is_finite()
             && let Some(ss) = &scene.sun_sky
@@ -705,12 +720,15 @@ impl<'s> Integrator<'s> {
             let last = depth >= s.max_depth;
             // Scatter at the vertex: NEE (surfaces; medium vertices had theirs in scatter_nee) and a new direction.
             let (origin, dir, prev_pdf) = match &v {
-                Vertex::Surface(h) => {
+                Vertex::Surface(h, known_rgb) => {
                     let mesh = &scene.geometry.meshes[h.mesh as usize];
                     match &scene.materials[mesh.material] {
                         Material::Diffuse { albedo } => {
                             ctx.specular_chain = false;
-                            let rho = albedo.reflectance(h.uv, h.p, &ctx.basis, &ctx.wl);
+                            let rho = match known_rgb {
+                                Some(rgb) => albedo.reflectance_given(*rgb, h.uv, &ctx.basis, &ctx.wl),
+                                None => albedo.reflectance(h.uv, h.p, &ctx.basis, &ctx.wl),
+                            };
                             let sampling = self.diffuse_sampling(h.p, ctx);
                             l += beta * rho * self.surface_nee(h, &sampling, last, ctx);
                             if last {
@@ -843,7 +861,7 @@ impl<'s> Integrator<'s> {
                 };
                 l += beta * le * w;
             }
-            v = Vertex::Surface(h);
+            v = Vertex::Surface(h, None);
             depth += 1;
             if beta.max_element() <= 0.0 {
                 break;
@@ -875,7 +893,7 @@ impl<'s> Integrator<'s> {
             return Vec4::ZERO;
         }
         let last = depth >= self.settings.max_depth;
-        let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let pick = uniform_index(ctx.sampler.next_f32(), n);
         let equiangular_on = |a: f32, b: f32, light: Vec3| {
             PhaseEquiangular::new(
                 origin,
@@ -1009,7 +1027,7 @@ impl<'s> Integrator<'s> {
         if n == 0 {
             return Vec4::ZERO;
         }
-        let pick = ((ctx.sampler.next_f32() * n as f32) as usize).min(n - 1);
+        let pick = uniform_index(ctx.sampler.next_f32(), n);
         let x = h.p + h.ng * ray_epsilon(h.p);
         let Some(ls) = self.sample_light(pick, x, ctx) else {
             return Vec4::ZERO;
