@@ -111,14 +111,77 @@ where
             }
         }
     }
-    per_band.into_par_iter().enumerate().for_each(|(bi, mut outs)| {
-        let y0 = bi * band;
+    let (inv_cx, tasks) = (&inv_cx[..], &tasks[..]);
+    let (fill, emit) = (&fill, &emit);
+    per_band.into_par_iter().enumerate().for_each(|(bi, outs)| {
+        // Compiled for the best instruction set the CPU has, chosen at run time; the operations
+        // are IEEE ones in a fixed order, so every choice gives the same result.
+        crate::util::dispatch(BoxBand {
+            w,
+            h,
+            r,
+            k,
+            y0: bi * band,
+            band,
+            wp,
+            inv_cx,
+            tasks,
+            fill,
+            emit,
+            outs,
+        })
+    });
+}
+
+/// One band of rows of [`stream_box`], from row `y0`, as a task [`pulp::Arch::dispatch`]
+/// compiles once per instruction set (the column sums and the running sums; `fill` and `emit`
+/// dispatch their own loops).
+struct BoxBand<'a, 'o, F, G> {
+    w: usize,
+    h: usize,
+    r: usize,
+    k: usize,
+    y0: usize,
+    band: usize,
+    wp: usize,
+    inv_cx: &'a [f64],
+    tasks: &'a [(usize, usize, usize)],
+    fill: &'a F,
+    emit: &'a G,
+    outs: Vec<&'o mut [f32]>,
+}
+
+impl<F, G> pulp::WithSimd for BoxBand<'_, '_, F, G>
+where
+    F: Fn(usize, &mut [Vec<f32>]) + Sync,
+    G: Fn(usize, &[&[f32]], &mut [&mut [f32]]) + Sync,
+{
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let BoxBand {
+            w,
+            h,
+            r,
+            k,
+            y0,
+            band,
+            wp,
+            inv_cx,
+            tasks,
+            fill,
+            emit,
+            mut outs,
+        } = self;
         let y1 = (y0 + band).min(h);
         let mut enter: Vec<Vec<f32>> = (0..k).map(|_| vec![0.0; w]).collect();
         let mut leave: Vec<Vec<f32>> = (0..k).map(|_| vec![0.0; w]).collect();
         let mut col = vec![0.0f64; k * wp];
         let mut means = vec![0.0f32; k * w];
         let mut scale = vec![0.0f64; w];
+        // Scratch of the running sums: four rows of w.
+        let mut run = vec![0.0f64; 4 * w];
         for ys in y0.saturating_sub(r)..(y0 + r + 1).min(h) {
             fill(ys, &mut enter);
             for q in 0..k {
@@ -160,7 +223,7 @@ where
             }
             let cy = (y + r).min(h - 1) - y.saturating_sub(r) + 1;
             let inv_cy = 1.0 / cy as f64;
-            for (s, &ix) in scale.iter_mut().zip(&inv_cx) {
+            for (s, &ix) in scale.iter_mut().zip(inv_cx) {
                 *s = ix * inv_cy;
             }
             for group in tasks.chunks(4) {
@@ -175,16 +238,16 @@ where
                     let (o1, r1) = o1.split_at_mut(len);
                     let (o2, r2) = o2.split_at_mut(len);
                     let (o3, r3) = o3.split_at_mut(len);
-                    let s = hrun4(cs, starts, r, &scale, [o0, o1, o2, o3]);
+                    let s = hrun4(cs, starts, r, &scale, [o0, o1, o2, o3], &mut run);
                     for (l, rest) in [r0, r1, r2, r3].into_iter().enumerate() {
                         let xa = starts[l] + len;
-                        hrun1(cs[l], xa, s[l], r, &scale, rest);
+                        hrun1(cs[l], xa, s[l], r, &scale, rest, &mut run);
                     }
                 } else {
                     for &(q, xa, xb) in group {
                         let c = &col[q * wp..(q + 1) * wp];
                         let s0 = c[xa..xa + 2 * r + 1].iter().sum();
-                        hrun1(c, xa, s0, r, &scale, &mut means[q * w + xa..q * w + xb]);
+                        hrun1(c, xa, s0, r, &scale, &mut means[q * w + xa..q * w + xb], &mut run);
                     }
                 }
             }
@@ -193,10 +256,11 @@ where
             let mrows: Vec<&[f32]> = means.chunks_exact(w).collect();
             emit(y, &mrows, &mut rows);
         }
-    });
+    }
 }
 
 /// Four disjoint sub-slices `buf[a..b]` for ascending, non-overlapping ranges.
+#[inline(always)]
 fn split4(buf: &mut [f32], ranges: [(usize, usize); 4]) -> [&mut [f32]; 4] {
     let mut out: [&mut [f32]; 4] = Default::default();
     let mut rest = buf;
@@ -212,44 +276,69 @@ fn split4(buf: &mut [f32], ranges: [(usize, usize); 4]) -> [&mut [f32]; 4] {
 }
 
 /// Window sums along a padded row of column sums `c` (length w + 2r + 2) from column `xa` on,
-/// `out.len()` of them, times `scale`; `s` is the window sum at column xa − 1.
-fn hrun1(c: &[f64], xa: usize, mut s: f64, r: usize, scale: &[f64], out: &mut [f32]) {
+/// `out.len()` of them, times `scale`; `s` is the window sum at column xa − 1. `run` is
+/// scratch of at least `out.len()` samples.
+///
+/// Three loops, each the same operations in the same order as one loop: the differences
+/// c[x + 2r + 1] − c[x] (vectorised), the running sum over them (the one chain of
+/// dependent additions), the scaling (vectorised).
+#[inline(always)]
+fn hrun1(c: &[f64], xa: usize, mut s: f64, r: usize, scale: &[f64], out: &mut [f32], run: &mut [f64]) {
     let n = out.len();
     let (add, sub) = (&c[xa + 2 * r + 1..xa + 2 * r + 1 + n], &c[xa..xa + n]);
-    for (((o, &a), &b), &k) in out.iter_mut().zip(add).zip(sub).zip(&scale[xa..xa + n]) {
-        s += a - b;
-        *o = (s * k) as f32;
+    let run = &mut run[..n];
+    for ((d, &a), &b) in run.iter_mut().zip(add).zip(sub) {
+        *d = a - b;
+    }
+    for d in run.iter_mut() {
+        s += *d;
+        *d = s;
+    }
+    for ((o, &v), &k) in out.iter_mut().zip(&*run).zip(&scale[xa..xa + n]) {
+        *o = (v * k) as f32;
     }
 }
 
-/// [`hrun1`] for four rows (or row segments starting at `xa[l]`) at once, in lockstep (four
-/// independent add chains); the window sums start from their definition. Returns the sums
-/// reached, for the caller to go on from.
-fn hrun4(c: [&[f64]; 4], xa: [usize; 4], r: usize, scale: &[f64], out: [&mut [f32]; 4]) -> [f64; 4] {
+/// [`hrun1`] for four rows (or row segments starting at `xa[l]`) at once, the four running sums
+/// in lockstep (four independent add chains); the window sums start from their definition.
+/// Returns the sums reached, for the caller to go on from. `run` is scratch of at least
+/// 4·`out[0].len()` samples.
+#[inline(always)]
+fn hrun4(c: [&[f64]; 4], xa: [usize; 4], r: usize, scale: &[f64], out: [&mut [f32]; 4], run: &mut [f64]) -> [f64; 4] {
     let n = out[0].len();
     let mut s = [0.0f64; 4];
     for l in 0..4 {
         s[l] = c[l][xa[l]..xa[l] + 2 * r + 1].iter().sum();
     }
-    let add: [&[f64]; 4] = std::array::from_fn(|l| &c[l][xa[l] + 2 * r + 1..xa[l] + 2 * r + 1 + n]);
-    let sub: [&[f64]; 4] = std::array::from_fn(|l| &c[l][xa[l]..xa[l] + n]);
-    let sc: [&[f64]; 4] = std::array::from_fn(|l| &scale[xa[l]..xa[l] + n]);
-    let [o0, o1, o2, o3] = out;
-    let (o0, o1, o2, o3) = (&mut o0[..n], &mut o1[..n], &mut o2[..n], &mut o3[..n]);
-    for x in 0..n {
-        let d = [
-            add[0][x] - sub[0][x],
-            add[1][x] - sub[1][x],
-            add[2][x] - sub[2][x],
-            add[3][x] - sub[3][x],
-        ];
-        for l in 0..4 {
-            s[l] += d[l];
+    let (r0, rest) = run.split_at_mut(n);
+    let (r1, rest) = rest.split_at_mut(n);
+    let (r2, rest) = rest.split_at_mut(n);
+    let r3 = &mut rest[..n];
+    let mut runs = [r0, r1, r2, r3];
+    for (l, d) in runs.iter_mut().enumerate() {
+        let (add, sub) = (&c[l][xa[l] + 2 * r + 1..xa[l] + 2 * r + 1 + n], &c[l][xa[l]..xa[l] + n]);
+        for ((d, &a), &b) in d.iter_mut().zip(add).zip(sub) {
+            *d = a - b;
         }
-        o0[x] = (s[0] * sc[0][x]) as f32;
-        o1[x] = (s[1] * sc[1][x]) as f32;
-        o2[x] = (s[2] * sc[2][x]) as f32;
-        o3[x] = (s[3] * sc[3][x]) as f32;
+    }
+    {
+        let [d0, d1, d2, d3] = &mut runs;
+        let (d1, d2, d3) = (&mut d1[..n], &mut d2[..n], &mut d3[..n]);
+        for x in 0..n {
+            s[0] += d0[x];
+            s[1] += d1[x];
+            s[2] += d2[x];
+            s[3] += d3[x];
+            d0[x] = s[0];
+            d1[x] = s[1];
+            d2[x] = s[2];
+            d3[x] = s[3];
+        }
+    }
+    for ((o, d), &x0) in out.into_iter().zip(&runs).zip(&xa) {
+        for ((o, &v), &k) in o[..n].iter_mut().zip(&d[..]).zip(&scale[x0..x0 + n]) {
+            *o = (v * k) as f32;
+        }
     }
     s
 }

@@ -487,35 +487,68 @@ pub fn dehaze_into(
         _ => [1.0 / safe(a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
     };
     let omega = p.omega;
+    let t0 = p.t0;
+    let s = p.gf_subsample.max(1);
+    let fast = p.gf_radius > 0 && s > 1;
+    // The fast guided filter's samples (rows j·s + ⌊s/2⌋, clamped) of I and t̃ are taken as the
+    // raw transmission's pass writes each row, while the row of I (read by the minimum
+    // filter a few rows before) is still in cache.
+    let (wl, hl) = FastCoefficients::low_size(w, h, s);
+    let sample_rows: Vec<usize> = if fast {
+        (0..hl)
+            .map(|j| FastCoefficients::sample_position(0, j, w, h, s).1)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut is_sample = vec![false; if fast { h } else { 0 }];
+    for &y in &sample_rows {
+        is_sample[y] = true;
+    }
     // t̃ = 1 − ω·dark(I/A), formed as each row of the minimum comes out.
-    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, raw, |_, row| {
+    let samples = scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, raw, |y, row| {
         for d in row.iter_mut() {
             *d = 1.0 - omega * *d;
         }
+        if fast && is_sample[y] {
+            // R, G, B, t̃ of the row, subsampled.
+            let mut v = vec![0.0f32; 4 * wl];
+            for (c, o) in v.chunks_exact_mut(wl).enumerate() {
+                let src = if c < 3 { &rgb[c][y * w..(y + 1) * w] } else { &*row };
+                FastCoefficients::subsample_row(src, o, s);
+            }
+            v
+        } else {
+            Vec::new()
+        }
     });
-    let t0 = p.t0;
-    let s = p.gf_subsample.max(1);
     let [o0, o1, o2] = image;
-    if p.gf_radius > 0 && s > 1 {
+    if fast {
         // Fast guided filter: coefficients at 1/s resolution, the upsampling fused with the
         // recovery.
-        let pl = FastCoefficients::subsample(raw, w, h, s);
+        // Low-resolution row j of R, G, B and t̃: the samples of full-resolution row
+        // sample_rows[j].
+        let low = |j: usize| {
+            let v = &samples[sample_rows[j]];
+            let c = |k: usize| &v[k * wl..(k + 1) * wl];
+            [c(0), c(1), c(2), c(3)]
+        };
         let co = match p.guide {
-            Guide::Color => {
-                let gl = rgb.map(|c| FastCoefficients::subsample(c, w, h, s));
-                FastCoefficients::color([&gl[0], &gl[1], &gl[2]], &pl, w, h, s, p.gf_radius, p.gf_eps)
-            }
-            Guide::Gray => {
-                let (wl, hl) = FastCoefficients::low_size(w, h, s);
-                let gl: Vec<f32> = (0..wl * hl)
-                    .map(|k| {
-                        let (x, y) = FastCoefficients::sample_position(k % wl, k / wl, w, h, s);
-                        let i = y * w + x;
-                        luminance(rgb[0][i], rgb[1][i], rgb[2][i])
-                    })
-                    .collect();
-                FastCoefficients::gray(&gl, &pl, w, h, s, p.gf_radius, p.gf_eps)
-            }
+            Guide::Color => FastCoefficients::color_with(w, h, s, p.gf_radius, p.gf_eps, |j, g, pr| {
+                let [r, gg, b, t] = low(j);
+                g[0].copy_from_slice(r);
+                g[1].copy_from_slice(gg);
+                g[2].copy_from_slice(b);
+                pr.copy_from_slice(t);
+            }),
+            Guide::Gray => FastCoefficients::gray_with(w, h, s, p.gf_radius, p.gf_eps, |j, g, pr| {
+                // The luminance of the sampled pixel, as the exact filter's guide has it.
+                let [r, gg, b, t] = low(j);
+                for (o, ((&r, &gg), &b)) in g.iter_mut().zip(r.iter().zip(gg).zip(b)) {
+                    *o = luminance(r, gg, b);
+                }
+                pr.copy_from_slice(t);
+            }),
         };
         let chunk = RECOVERY_ROWS * w;
         o0.par_chunks_mut(chunk)

@@ -64,26 +64,21 @@ where
                 unreachable!("four quantity rows")
             };
             fill(y, ri, rp);
-            for (((ii, ip), &iv), &pv) in rii.iter_mut().zip(rip.iter_mut()).zip(ri.iter()).zip(rp.iter()) {
-                *ii = iv * iv;
-                *ip = iv * pv;
-            }
+            crate::util::dispatch(GrayProducts {
+                guide: &ri[..w],
+                p: &rp[..w],
+                out: [&mut rii[..w], &mut rip[..w]],
+            });
         },
         |_, m, outs| {
             let [ao, bo] = outs else {
                 unreachable!("two coefficient planes")
             };
-            let (mi, mp, mii, mip) = (&m[0][..w], &m[1][..w], &m[2][..w], &m[3][..w]);
-            for x in 0..w {
-                let var = mii[x] - mi[x] * mi[x];
-                let cov = mip[x] - mi[x] * mp[x];
-                // var + ε > 0 in exact arithmetic; f32 cancellation of a huge mean can break it
-                // (see the colour form): fall back to a = 0, b = p̄.
-                let av = if var + eps > 0.0 { cov / (var + eps) } else { 0.0 };
-                let av = if av.is_finite() { av } else { 0.0 };
-                ao[x] = av;
-                bo[x] = mp[x] - av * mi[x];
-            }
+            crate::util::dispatch(GraySolve {
+                m: std::array::from_fn(|i| &m[i][..w]),
+                out: [&mut ao[..w], &mut bo[..w]],
+                eps,
+            });
         },
     );
     stream_box(
@@ -155,66 +150,24 @@ where
             let (g, rest) = rows.split_at_mut(3);
             let (pr, rest) = rest.split_at_mut(1);
             fill(y, g, &mut pr[0]);
-            let (ir, ig, ib, pv) = (&g[0][..w], &g[1][..w], &g[2][..w], &pr[0][..w]);
             let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = rest else {
                 unreachable!("nine product rows")
             };
-            let (q0, q1, q2, q3, q4) = (&mut q0[..w], &mut q1[..w], &mut q2[..w], &mut q3[..w], &mut q4[..w]);
-            let (q5, q6, q7, q8) = (&mut q5[..w], &mut q6[..w], &mut q7[..w], &mut q8[..w]);
-            for x in 0..w {
-                q0[x] = ir[x] * pv[x];
-                q1[x] = ig[x] * pv[x];
-                q2[x] = ib[x] * pv[x];
-                q3[x] = ir[x] * ir[x];
-                q4[x] = ir[x] * ig[x];
-                q5[x] = ir[x] * ib[x];
-                q6[x] = ig[x] * ig[x];
-                q7[x] = ig[x] * ib[x];
-                q8[x] = ib[x] * ib[x];
-            }
+            crate::util::dispatch(ColorProducts {
+                guide: [&g[0][..w], &g[1][..w], &g[2][..w]],
+                p: &pr[0][..w],
+                out: [q0, q1, q2, q3, q4, q5, q6, q7, q8].map(|q| &mut q[..w]),
+            });
         },
         |_, m, outs| {
             let [o0, o1, o2, o3] = outs else {
                 unreachable!("four coefficient planes")
             };
-            let (o0, o1, o2, o3) = (&mut o0[..w], &mut o1[..w], &mut o2[..w], &mut o3[..w]);
-            let m: [&[f32]; 13] = std::array::from_fn(|i| &m[i][..w]);
-            for x in 0..w {
-                let (mr, mg, mb, mp) = (m[0][x], m[1][x], m[2][x], m[3][x]);
-                let cr = m[4][x] - mr * mp;
-                let cg = m[5][x] - mg * mp;
-                let cb = m[6][x] - mb * mp;
-                let srr = m[7][x] - mr * mr + eps;
-                let srg = m[8][x] - mr * mg;
-                let srb = m[9][x] - mr * mb;
-                let sgg = m[10][x] - mg * mg + eps;
-                let sgb = m[11][x] - mg * mb;
-                let sbb = m[12][x] - mb * mb + eps;
-                // Inverse of the symmetric 3×3 by cofactors.
-                let i00 = sgg * sbb - sgb * sgb;
-                let i01 = srb * sgb - srg * sbb;
-                let i02 = srg * sgb - srb * sgg;
-                let i11 = srr * sbb - srb * srb;
-                let i12 = srb * srg - srr * sgb;
-                let i22 = srr * sgg - srg * srg;
-                let det = srr * i00 + srg * i01 + srb * i02;
-                let inv = 1.0 / det;
-                let mut a0 = (i00 * cr + i01 * cg + i02 * cb) * inv;
-                let mut a1 = (i01 * cr + i11 * cg + i12 * cb) * inv;
-                let mut a2 = (i02 * cr + i12 * cg + i22 * cb) * inv;
-                // Σ + εI is positive definite, so det > 0 in exact arithmetic; with a guide of
-                // very unequal values in one window (a firefly of 10⁴ among values near 1) the
-                // f32 means lose the small eigenvalues and det can reach 0 or below. Such a
-                // window falls back to a = 0, b = p̄ (the solution for ε → ∞) instead of
-                // spreading ∞ and NaN through the second box filter's running sums.
-                if !(det > 0.0 && (a0 + a1 + a2).is_finite()) {
-                    (a0, a1, a2) = (0.0, 0.0, 0.0);
-                }
-                o0[x] = a0;
-                o1[x] = a1;
-                o2[x] = a2;
-                o3[x] = mp - a0 * mr - a1 * mg - a2 * mb;
-            }
+            crate::util::dispatch(ColorSolve {
+                m: std::array::from_fn(|i| &m[i][..w]),
+                out: [&mut o0[..w], &mut o1[..w], &mut o2[..w], &mut o3[..w]],
+                eps,
+            });
         },
     );
     stream_box(
@@ -232,6 +185,153 @@ where
         },
         emit,
     );
+}
+
+/// The product rows I·I and I·p of the grey guided filter's first pass, as a task compiled
+/// once per instruction set.
+struct GrayProducts<'a> {
+    guide: &'a [f32],
+    p: &'a [f32],
+    out: [&'a mut [f32]; 2],
+}
+
+impl pulp::WithSimd for GrayProducts<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let [ii, ip] = self.out;
+        let w = ii.len();
+        let (ip, iv, pv) = (&mut ip[..w], &self.guide[..w], &self.p[..w]);
+        for x in 0..w {
+            ii[x] = iv[x] * iv[x];
+            ip[x] = iv[x] * pv[x];
+        }
+    }
+}
+
+/// One row of the grey guided filter's coefficients from the window means of I, p, I·I, I·p:
+/// a = cov(I, p)/(var(I) + ε), b = p̄ − a·Ī (Eqs. 5–6), as a task compiled once per
+/// instruction set.
+struct GraySolve<'a> {
+    m: [&'a [f32]; 4],
+    out: [&'a mut [f32]; 2],
+    eps: f32,
+}
+
+impl pulp::WithSimd for GraySolve<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let eps = self.eps;
+        let [ao, bo] = self.out;
+        let w = ao.len();
+        let bo = &mut bo[..w];
+        let [mi, mp, mii, mip] = self.m.map(|r| &r[..w]);
+        for x in 0..w {
+            let var = mii[x] - mi[x] * mi[x];
+            let cov = mip[x] - mi[x] * mp[x];
+            // var + ε > 0 in exact arithmetic; f32 cancellation of a huge mean can break it
+            // (see the colour form): fall back to a = 0, b = p̄.
+            let av = if var + eps > 0.0 { cov / (var + eps) } else { 0.0 };
+            let av = if av.is_finite() { av } else { 0.0 };
+            ao[x] = av;
+            bo[x] = mp[x] - av * mi[x];
+        }
+    }
+}
+
+/// The nine product rows of the colour guided filter's first pass (I_c·p, then I_rr, I_rg,
+/// I_rb, I_gg, I_gb, I_bb), as a task compiled once per instruction set.
+struct ColorProducts<'a> {
+    guide: [&'a [f32]; 3],
+    p: &'a [f32],
+    out: [&'a mut [f32]; 9],
+}
+
+impl pulp::WithSimd for ColorProducts<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let [ir, ig, ib] = self.guide;
+        let w = ir.len();
+        let (ig, ib, pv) = (&ig[..w], &ib[..w], &self.p[..w]);
+        let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = self.out;
+        let (q0, q1, q2, q3, q4) = (&mut q0[..w], &mut q1[..w], &mut q2[..w], &mut q3[..w], &mut q4[..w]);
+        let (q5, q6, q7, q8) = (&mut q5[..w], &mut q6[..w], &mut q7[..w], &mut q8[..w]);
+        for x in 0..w {
+            q0[x] = ir[x] * pv[x];
+            q1[x] = ig[x] * pv[x];
+            q2[x] = ib[x] * pv[x];
+            q3[x] = ir[x] * ir[x];
+            q4[x] = ir[x] * ig[x];
+            q5[x] = ir[x] * ib[x];
+            q6[x] = ig[x] * ig[x];
+            q7[x] = ig[x] * ib[x];
+            q8[x] = ib[x] * ib[x];
+        }
+    }
+}
+
+/// One row of the colour guided filter's coefficients from the 13 window means (I_c, p,
+/// I_c·p, the six I_c·I_d): a = (Σ + εU)⁻¹ cov(I, p) by cofactors, b = p̄ − a·Ī (Eqs. 14–15),
+/// as a task compiled once per instruction set (IEEE operations only, so the same bits on
+/// every one).
+struct ColorSolve<'a> {
+    m: [&'a [f32]; 13],
+    out: [&'a mut [f32]; 4],
+    eps: f32,
+}
+
+impl pulp::WithSimd for ColorSolve<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let eps = self.eps;
+        let [o0, o1, o2, o3] = self.out;
+        let w = o0.len();
+        let (o1, o2, o3) = (&mut o1[..w], &mut o2[..w], &mut o3[..w]);
+        let m: [&[f32]; 13] = self.m.map(|r| &r[..w]);
+        for x in 0..w {
+            let (mr, mg, mb, mp) = (m[0][x], m[1][x], m[2][x], m[3][x]);
+            let cr = m[4][x] - mr * mp;
+            let cg = m[5][x] - mg * mp;
+            let cb = m[6][x] - mb * mp;
+            let srr = m[7][x] - mr * mr + eps;
+            let srg = m[8][x] - mr * mg;
+            let srb = m[9][x] - mr * mb;
+            let sgg = m[10][x] - mg * mg + eps;
+            let sgb = m[11][x] - mg * mb;
+            let sbb = m[12][x] - mb * mb + eps;
+            // Inverse of the symmetric 3×3 by cofactors.
+            let i00 = sgg * sbb - sgb * sgb;
+            let i01 = srb * sgb - srg * sbb;
+            let i02 = srg * sgb - srb * sgg;
+            let i11 = srr * sbb - srb * srb;
+            let i12 = srb * srg - srr * sgb;
+            let i22 = srr * sgg - srg * srg;
+            let det = srr * i00 + srg * i01 + srb * i02;
+            let inv = 1.0 / det;
+            let a0 = (i00 * cr + i01 * cg + i02 * cb) * inv;
+            let a1 = (i01 * cr + i11 * cg + i12 * cb) * inv;
+            let a2 = (i02 * cr + i12 * cg + i22 * cb) * inv;
+            // Σ + εI is positive definite, so det > 0 in exact arithmetic; with a guide of
+            // very unequal values in one window (a firefly of 10⁴ among values near 1) the
+            // f32 means lose the small eigenvalues and det can reach 0 or below. Such a
+            // window falls back to a = 0, b = p̄ (the solution for ε → ∞) instead of
+            // spreading ∞ and NaN through the second box filter's running sums. (Selects,
+            // not a branch, so the loop vectorises.)
+            let ok = det > 0.0 && (a0 + a1 + a2).is_finite();
+            let (a0, a1, a2) = if ok { (a0, a1, a2) } else { (0.0, 0.0, 0.0) };
+            o0[x] = a0;
+            o1[x] = a1;
+            o2[x] = a2;
+            o3[x] = mp - a0 * mr - a1 * mg - a2 * mb;
+        }
+    }
 }
 
 /// Index of the full-resolution sample that low-resolution pixel `j` takes (nearest-neighbour
@@ -338,14 +438,31 @@ impl FastCoefficients {
     pub fn subsample(src: &[f32], w: usize, h: usize, s: usize) -> Vec<f32> {
         let (wl, hl) = Self::low_size(w, h, s);
         let mut out = vec![0.0f32; wl * hl];
-        out.par_chunks_mut(wl).enumerate().for_each(|(j, row)| {
-            let y = sample_index(j, s, h);
-            let src_row = &src[y * w..(y + 1) * w];
-            for (i, o) in row.iter_mut().enumerate() {
-                *o = src_row[sample_index(i, s, w)];
-            }
+        out.par_chunks_mut(wl.max(1)).enumerate().for_each(|(j, row)| {
+            let y = sample_index(j, s.max(1), h);
+            Self::subsample_row(&src[y * w..(y + 1) * w], row, s);
         });
         out
+    }
+
+    /// One row `src` (`w` samples) subsampled by `s` into `out` (⌈w/s⌉ samples), as
+    /// [`FastCoefficients::subsample`] samples each row.
+    #[inline]
+    pub fn subsample_row(src: &[f32], out: &mut [f32], s: usize) {
+        let (w, s) = (src.len(), s.max(1));
+        // Columns i with i·s + ⌊s/2⌋ inside the row; the rest take the last column.
+        let inside = if w > s / 2 {
+            ((w - 1 - s / 2) / s + 1).min(out.len())
+        } else {
+            0
+        };
+        let (head, tail) = out.split_at_mut(inside);
+        if inside > 0 {
+            for (o, &v) in head.iter_mut().zip(src[s / 2..].iter().step_by(s)) {
+                *o = v;
+            }
+        }
+        tail.fill(src[w - 1]);
     }
 
     /// Full-resolution sample index of low-resolution pixel (i, j): (x, y).
@@ -369,13 +486,22 @@ impl FastCoefficients {
     /// Coefficients for a one-channel guide from the subsampled guide and input (each
     /// `wl` × `hl`, see [`FastCoefficients::subsample`]); `r` is the full-resolution radius.
     pub fn gray(guide_low: &[f32], p_low: &[f32], w: usize, h: usize, s: usize, r: usize, eps: f32) -> Self {
+        let wl = Self::low_size(w, h, s).0;
+        Self::gray_with(w, h, s, r, eps, |y, gi, pi| {
+            gi.copy_from_slice(&guide_low[y * wl..(y + 1) * wl]);
+            pi.copy_from_slice(&p_low[y * wl..(y + 1) * wl]);
+        })
+    }
+
+    /// [`FastCoefficients::gray`] whose low-resolution guide and input rows `fill(j, guide_row,
+    /// p_row)` writes.
+    pub fn gray_with<F>(w: usize, h: usize, s: usize, r: usize, eps: f32, fill: F) -> Self
+    where
+        F: Fn(usize, &mut [f32], &mut [f32]) + Sync,
+    {
         let (wl, hl) = Self::low_size(w, h, s);
         let mut a = vec![0.0f32; wl * hl];
         let mut b = vec![0.0f32; wl * hl];
-        let fill = |y: usize, gi: &mut [f32], pi: &mut [f32]| {
-            gi.copy_from_slice(&guide_low[y * wl..(y + 1) * wl]);
-            pi.copy_from_slice(&p_low[y * wl..(y + 1) * wl]);
-        };
         gray_mean_coefficients(
             wl,
             hl,
@@ -393,14 +519,23 @@ impl FastCoefficients {
 
     /// Coefficients for a colour guide from the subsampled guide planes and input.
     pub fn color(guide_low: [&[f32]; 3], p_low: &[f32], w: usize, h: usize, s: usize, r: usize, eps: f32) -> Self {
-        let (wl, hl) = Self::low_size(w, h, s);
-        let mut planes: Vec<Vec<f32>> = (0..4).map(|_| vec![0.0f32; wl * hl]).collect();
-        let fill = |y: usize, g: &mut [Vec<f32>], pi: &mut [f32]| {
+        let wl = Self::low_size(w, h, s).0;
+        Self::color_with(w, h, s, r, eps, |y, g, pi| {
             for c in 0..3 {
                 g[c].copy_from_slice(&guide_low[c][y * wl..(y + 1) * wl]);
             }
             pi.copy_from_slice(&p_low[y * wl..(y + 1) * wl]);
-        };
+        })
+    }
+
+    /// [`FastCoefficients::color`] whose low-resolution guide rows (three) and input row
+    /// `fill(j, guide_rows, p_row)` writes.
+    pub fn color_with<F>(w: usize, h: usize, s: usize, r: usize, eps: f32, fill: F) -> Self
+    where
+        F: Fn(usize, &mut [Vec<f32>], &mut [f32]) + Sync,
+    {
+        let (wl, hl) = Self::low_size(w, h, s);
+        let mut planes: Vec<Vec<f32>> = (0..4).map(|_| vec![0.0f32; wl * hl]).collect();
         {
             let [p0, p1, p2, p3] = &mut planes[..] else {
                 unreachable!("four planes")
