@@ -10,9 +10,12 @@
 //! parallel. In a band, column sums over the
 //! 2r+1 rows of the window are kept (the entering row added and the leaving row subtracted,
 //! vectorised along the row), and each output row is a running sum along its column sums,
-//! computed for four quantities at once so the four add chains pipeline. Column sums and running
-//! sums are `f64`, so the result is the exact window mean to within f32 rounding of the inputs
-//! and the output.
+//! computed for four quantities at once so the four add chains pipeline; the differences it adds
+//! and the scaling of its sums run as separate vectorised loops, leaving only the chain itself
+//! serial. Column sums and running sums are `f64`, so the result is the exact window mean to
+//! within f32 rounding of the inputs and the output. Each band is compiled for AVX-512 and AVX2
+//! as well as the baseline and chosen at run time ([`crate::util::dispatch`]); the operations
+//! and their order are the same on every path, so are the bits.
 //!
 //! The engine takes the *quantities* to filter row by row from a closure (so `I·p` or `I·I` are
 //! never stored as planes) and hands the window means of each output row to another closure,

@@ -33,14 +33,17 @@
 //! Passes over the full-resolution image in [`dehaze`]: the dark channel (the minimum filter's
 //! vertical pass fed straight from R, G, B, its rows going through the horizontal pass into the
 //! output, which records the block maxima as it writes each row), the dark channel of I/A
-//! (forming t̃ = 1 − ω·dark as each row comes out), the subsampling (one row in s), and one
-//! fused pass that upsamples ā, b̄, forms t and recovers J. No full-resolution plane is
-//! allocated beyond the six returned, and [`dehaze_into`] writes into a caller's planes, so a
-//! caller that dehazes image after image of one size allocates and clears none of them. The
-//! minimum filters and the recovery are compiled for AVX-512 and AVX2 as well as the portable baseline and
-//! chosen at run time. Every output is the same bit for bit whatever the thread count (test
+//! (forming t̃ = 1 − ω·dark as each row comes out, and taking the fast guided filter's samples
+//! of I and t̃ from the rows it has just read or written, so the subsampling costs no pass over
+//! memory), and one fused pass that upsamples ā, b̄, forms t and recovers J. No
+//! full-resolution plane is allocated beyond the six returned, and [`dehaze_into`] writes into
+//! a caller's planes, so a caller that dehazes image after image of one size allocates and
+//! clears none of them. The minimum filters, the guided filter's box filters and coefficient
+//! solves and the recovery are compiled for AVX-512 and AVX2 as well as the portable baseline
+//! and chosen at run time. Every output is the same bit for bit whatever the thread count (test
 //! `dehaze_is_identical_for_any_thread_count_and_into_reused_planes`) and, by construction
-//! (exact minima, IEEE arithmetic without fused multiply-adds), whatever the instruction set.
+//! (exact minima, IEEE arithmetic without fused multiply-adds, sums in a fixed order), whatever
+//! the instruction set.
 //!
 //! Works on linear RGB (where the formation model holds). The transmission returned is the
 //! refined one clamped to [0, 1]; the recovery uses max(t, t0).
@@ -930,6 +933,37 @@ mod tests {
             let rms = (se / (w * h) as f64).sqrt();
             eprintln!("{guide:?}: fast vs exact t: max {max:.4}, RMS {rms:.5}");
             assert!(rms < 0.003 && max < 0.08, "{guide:?}: max {max}, RMS {rms}");
+        }
+    }
+
+    /// The refined transmission of `dehaze` (whose fast guided filter takes its samples of I
+    /// and t̃ inside the raw transmission's pass) is, bit for bit, the fast guided filter of
+    /// its raw transmission computed from the planes (`fast_guided_filter_color` / `_gray`),
+    /// clamped to [0, 1]; on a size whose last sample row and column clamp to the border.
+    #[test]
+    fn dehaze_refines_with_the_fast_guided_filter_of_its_planes() {
+        use crate::guided_filter::{fast_guided_filter_color, fast_guided_filter_gray};
+        let (w, h) = (333, 250);
+        let (img, _) = hazy_fixture(w, h, 100.0, 12);
+        let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
+        let lum: Vec<f32> = (0..w * h).map(|i| luminance(rgb[0][i], rgb[1][i], rgb[2][i])).collect();
+        for (guide, s) in [(Guide::Color, 4), (Guide::Gray, 4), (Guide::Color, 3), (Guide::Gray, 2)] {
+            let p = DehazeParams {
+                guide,
+                gf_subsample: s,
+                ..Default::default()
+            };
+            let d = dehaze(rgb, w, h, Prior::Dark, &p, None);
+            let q = match guide {
+                Guide::Color => fast_guided_filter_color(rgb, &d.raw_transmission, w, h, p.gf_radius, p.gf_eps, s),
+                Guide::Gray => fast_guided_filter_gray(&lum, &d.raw_transmission, w, h, p.gf_radius, p.gf_eps, s),
+            };
+            let bad = q
+                .iter()
+                .zip(&d.transmission)
+                .filter(|(q, t)| q.clamp(0.0, 1.0).to_bits() != t.to_bits())
+                .count();
+            assert_eq!(bad, 0, "{guide:?} s={s}: {bad} samples differ");
         }
     }
 

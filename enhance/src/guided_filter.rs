@@ -843,6 +843,23 @@ mod tests {
         }
     }
 
+    /// A row subsampled by `subsample_row` takes, at low-resolution column i, the sample
+    /// `sample_index(i, s, w)` (clamped at the end of the row), for rows shorter than s/2,
+    /// rows whose last samples clamp, and s = 1.
+    #[test]
+    fn subsample_row_takes_the_sample_index_of_each_column() {
+        for w in 1usize..=23 {
+            let src: Vec<f32> = (0..w).map(|x| x as f32 + 0.5).collect();
+            for s in 1..=6 {
+                let wl = w.div_ceil(s);
+                let mut out = vec![f32::NAN; wl];
+                FastCoefficients::subsample_row(&src, &mut out, s);
+                let expect: Vec<f32> = (0..wl).map(|i| src[sample_index(i, s, w)]).collect();
+                assert_eq!(out, expect, "w={w} s={s}");
+            }
+        }
+    }
+
     /// With s = 1 the fast filter is the exact one (same passes, identity resampling).
     #[test]
     fn fast_guided_filter_at_s_1_is_the_exact_filter() {
