@@ -28,10 +28,11 @@
 //! Session 5 (2026-12-20, DCP only; the host shared with other builds, load 2–5 on 2 cores):
 //! the fast guided filter's low-resolution loops under `util::dispatch`, the box filter's
 //! running sums split into vectorised loops around the one serial chain, and its samples taken
-//! inside the raw-transmission pass. Criterion medians, base and new run alternately, 6 runs
-//! each (the quietest round in brackets): dcp_guided_color 13.0–29.7 → 12.2–21.0 (15.5 → 12.2),
-//! dcp_guided_color_into 11.3–18.7 → 9.9–20.4 (13.1 → 10.8), dcp_guided_gray 11.8–23.5 →
-//! 10.3–20.6 (13.0 → 10.5). Instructions a pixel (as above, same session): DCP 67.8 → 55.3
+//! inside the raw-transmission pass. Criterion medians, base and new run alternately, 8 runs
+//! each (median of the runs, fastest run): dcp_guided_color 14.3, 13.0 → 14.2, 12.2 (no gain
+//! beyond the noise: the allocating form stays bound by clearing and memory traffic),
+//! dcp_guided_color_into 13.0, 11.3 → 11.2, 9.9, dcp_guided_gray 16.3, 11.8 → 12.4, 10.3.
+//! Instructions a pixel (as above, same session): DCP 67.8 → 55.3
 //! (into 63.8 → 51.5), dcp_guided_gray 45.5 → 42.3. Outputs unchanged bit for bit.
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
