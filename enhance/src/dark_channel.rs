@@ -33,14 +33,17 @@
 //! Passes over the full-resolution image in [`dehaze`]: the dark channel (the minimum filter's
 //! vertical pass fed straight from R, G, B, its rows going through the horizontal pass into the
 //! output, which records the block maxima as it writes each row), the dark channel of I/A
-//! (forming t̃ = 1 − ω·dark as each row comes out), the subsampling (one row in s), and one
-//! fused pass that upsamples ā, b̄, forms t and recovers J. No full-resolution plane is
-//! allocated beyond the six returned, and [`dehaze_into`] writes into a caller's planes, so a
-//! caller that dehazes image after image of one size allocates and clears none of them. The
-//! minimum filters and the recovery are compiled for AVX-512 and AVX2 as well as the portable baseline and
-//! chosen at run time. Every output is the same bit for bit whatever the thread count (test
+//! (forming t̃ = 1 − ω·dark as each row comes out, and taking the fast guided filter's samples
+//! of I and t̃ from the rows it has just read or written, so the subsampling costs no pass over
+//! memory), and one fused pass that upsamples ā, b̄, forms t and recovers J. No
+//! full-resolution plane is allocated beyond the six returned, and [`dehaze_into`] writes into
+//! a caller's planes, so a caller that dehazes image after image of one size allocates and
+//! clears none of them. The minimum filters, the guided filter's box filters and coefficient
+//! solves and the recovery are compiled for AVX-512 and AVX2 as well as the portable baseline
+//! and chosen at run time. Every output is the same bit for bit whatever the thread count (test
 //! `dehaze_is_identical_for_any_thread_count_and_into_reused_planes`) and, by construction
-//! (exact minima, IEEE arithmetic without fused multiply-adds), whatever the instruction set.
+//! (exact minima, IEEE arithmetic without fused multiply-adds, sums in a fixed order), whatever
+//! the instruction set.
 //!
 //! Works on linear RGB (where the formation model holds). The transmission returned is the
 //! refined one clamped to [0, 1]; the recovery uses max(t, t0).
@@ -487,35 +490,68 @@ pub fn dehaze_into(
         _ => [1.0 / safe(a[0]), 1.0 / safe(a[1]), 1.0 / safe(a[2])],
     };
     let omega = p.omega;
+    let t0 = p.t0;
+    let s = p.gf_subsample.max(1);
+    let fast = p.gf_radius > 0 && s > 1;
+    // The fast guided filter's samples (rows j·s + ⌊s/2⌋, clamped) of I and t̃ are taken as the
+    // raw transmission's pass writes each row, while the row of I (read by the minimum
+    // filter a few rows before) is still in cache.
+    let (wl, hl) = FastCoefficients::low_size(w, h, s);
+    let sample_rows: Vec<usize> = if fast {
+        (0..hl)
+            .map(|j| FastCoefficients::sample_position(0, j, w, h, s).1)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut is_sample = vec![false; if fast { h } else { 0 }];
+    for &y in &sample_rows {
+        is_sample[y] = true;
+    }
     // t̃ = 1 − ω·dark(I/A), formed as each row of the minimum comes out.
-    scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, raw, |_, row| {
+    let samples = scaled_dark_channel_into(rgb, w, h, p.patch, prior, inv, raw, |y, row| {
         for d in row.iter_mut() {
             *d = 1.0 - omega * *d;
         }
+        if fast && is_sample[y] {
+            // R, G, B, t̃ of the row, subsampled.
+            let mut v = vec![0.0f32; 4 * wl];
+            for (c, o) in v.chunks_exact_mut(wl).enumerate() {
+                let src = if c < 3 { &rgb[c][y * w..(y + 1) * w] } else { &*row };
+                FastCoefficients::subsample_row(src, o, s);
+            }
+            v
+        } else {
+            Vec::new()
+        }
     });
-    let t0 = p.t0;
-    let s = p.gf_subsample.max(1);
     let [o0, o1, o2] = image;
-    if p.gf_radius > 0 && s > 1 {
+    if fast {
         // Fast guided filter: coefficients at 1/s resolution, the upsampling fused with the
         // recovery.
-        let pl = FastCoefficients::subsample(raw, w, h, s);
+        // Low-resolution row j of R, G, B and t̃: the samples of full-resolution row
+        // sample_rows[j].
+        let low = |j: usize| {
+            let v = &samples[sample_rows[j]];
+            let c = |k: usize| &v[k * wl..(k + 1) * wl];
+            [c(0), c(1), c(2), c(3)]
+        };
         let co = match p.guide {
-            Guide::Color => {
-                let gl = rgb.map(|c| FastCoefficients::subsample(c, w, h, s));
-                FastCoefficients::color([&gl[0], &gl[1], &gl[2]], &pl, w, h, s, p.gf_radius, p.gf_eps)
-            }
-            Guide::Gray => {
-                let (wl, hl) = FastCoefficients::low_size(w, h, s);
-                let gl: Vec<f32> = (0..wl * hl)
-                    .map(|k| {
-                        let (x, y) = FastCoefficients::sample_position(k % wl, k / wl, w, h, s);
-                        let i = y * w + x;
-                        luminance(rgb[0][i], rgb[1][i], rgb[2][i])
-                    })
-                    .collect();
-                FastCoefficients::gray(&gl, &pl, w, h, s, p.gf_radius, p.gf_eps)
-            }
+            Guide::Color => FastCoefficients::color_with(w, h, s, p.gf_radius, p.gf_eps, |j, g, pr| {
+                let [r, gg, b, t] = low(j);
+                g[0].copy_from_slice(r);
+                g[1].copy_from_slice(gg);
+                g[2].copy_from_slice(b);
+                pr.copy_from_slice(t);
+            }),
+            Guide::Gray => FastCoefficients::gray_with(w, h, s, p.gf_radius, p.gf_eps, |j, g, pr| {
+                // The luminance of the sampled pixel, as the exact filter's guide has it.
+                let [r, gg, b, t] = low(j);
+                for (o, ((&r, &gg), &b)) in g.iter_mut().zip(r.iter().zip(gg).zip(b)) {
+                    *o = luminance(r, gg, b);
+                }
+                pr.copy_from_slice(t);
+            }),
         };
         let chunk = RECOVERY_ROWS * w;
         o0.par_chunks_mut(chunk)
@@ -897,6 +933,37 @@ mod tests {
             let rms = (se / (w * h) as f64).sqrt();
             eprintln!("{guide:?}: fast vs exact t: max {max:.4}, RMS {rms:.5}");
             assert!(rms < 0.003 && max < 0.08, "{guide:?}: max {max}, RMS {rms}");
+        }
+    }
+
+    /// The refined transmission of `dehaze` (whose fast guided filter takes its samples of I
+    /// and t̃ inside the raw transmission's pass) is, bit for bit, the fast guided filter of
+    /// its raw transmission computed from the planes (`fast_guided_filter_color` / `_gray`),
+    /// clamped to [0, 1]; on a size whose last sample row and column clamp to the border.
+    #[test]
+    fn dehaze_refines_with_the_fast_guided_filter_of_its_planes() {
+        use crate::guided_filter::{fast_guided_filter_color, fast_guided_filter_gray};
+        let (w, h) = (333, 250);
+        let (img, _) = hazy_fixture(w, h, 100.0, 12);
+        let rgb = [img[0].as_slice(), img[1].as_slice(), img[2].as_slice()];
+        let lum: Vec<f32> = (0..w * h).map(|i| luminance(rgb[0][i], rgb[1][i], rgb[2][i])).collect();
+        for (guide, s) in [(Guide::Color, 4), (Guide::Gray, 4), (Guide::Color, 3), (Guide::Gray, 2)] {
+            let p = DehazeParams {
+                guide,
+                gf_subsample: s,
+                ..Default::default()
+            };
+            let d = dehaze(rgb, w, h, Prior::Dark, &p, None);
+            let q = match guide {
+                Guide::Color => fast_guided_filter_color(rgb, &d.raw_transmission, w, h, p.gf_radius, p.gf_eps, s),
+                Guide::Gray => fast_guided_filter_gray(&lum, &d.raw_transmission, w, h, p.gf_radius, p.gf_eps, s),
+            };
+            let bad = q
+                .iter()
+                .zip(&d.transmission)
+                .filter(|(q, t)| q.clamp(0.0, 1.0).to_bits() != t.to_bits())
+                .count();
+            assert_eq!(bad, 0, "{guide:?} s={s}: {bad} samples differ");
         }
     }
 
