@@ -25,7 +25,7 @@
 //! does not depend on the thread count). Session 4's figures are of the loops under
 //! `util::dispatch` on its AVX2 path (valgrind hides AVX-512; the machine runs the AVX-512 one).
 //!
-//! Session 5 (2026-12-20, DCP only; the host shared with other builds, load 2–5 on 2 cores):
+//! Session 6 (2026-12-20, DCP only; the host shared with other builds, load 2–5 on 2 cores):
 //! the fast guided filter's low-resolution loops under `util::dispatch`, the box filter's
 //! running sums split into vectorised loops around the one serial chain, and its samples taken
 //! inside the raw-transmission pass. Criterion medians, base and new run alternately, 8 runs
