@@ -137,8 +137,8 @@ struct GlowCandidates<'a> {
     lights: &'a [Light],
     /// Indices into `lights` of the glow lights.
     glow_lights: &'a [usize],
-    /// Whether the sun is a candidate after them, and the axis of its lobe (none when there is no sun).
-    sun: Option<Option<Vec3>>,
+    /// The axis of the sun's lobe, when the sun is a candidate after them.
+    sun: Option<Vec3>,
     /// The lobe shape of point and spot lights.
     point_glow: &'a PointGlowLobe,
 }
@@ -155,10 +155,7 @@ impl<'a> GlowCandidates<'a> {
     fn lobe(&self, k: usize) -> GlowLobe<'a> {
         let Some(&light) = self.glow_lights.get(k) else {
             // The sun: its beam refracted into the water.
-            return match self.sun.flatten() {
-                Some(axis) => GlowLobe::HenyeyGreenstein(axis),
-                None => GlowLobe::None,
-            };
+            return self.sun.map_or(GlowLobe::None, GlowLobe::HenyeyGreenstein);
         };
         match &self.lights[light] {
             Light::Point { position, .. } | Light::Spot { position, .. } => {
@@ -482,9 +479,13 @@ impl<'s> Integrator<'s> {
             x,
             lights: &self.scene.lights,
             glow_lights: &self.glow_lights,
+            // `glow_sun` is set only when there is a sun: its beam refracted into the water.
             sun: self
-                .glow_sun
-                .then(|| self.scene.sun_sky.as_ref().map(|ss| -ss.beam_dir)),
+                .scene
+                .sun_sky
+                .as_ref()
+                .filter(|_| self.glow_sun)
+                .map(|ss| -ss.beam_dir),
             point_glow: &self.point_glow,
         };
         let n = candidates.len();
@@ -1225,7 +1226,7 @@ mod tests {
         let mut sums = [0f64; 2];
         let mut squares = [0f64; 2];
         for _ in 0..samples {
-            let chosen = ((sampler.next_f32() * n as f32) as usize).min(n - 1);
+            let chosen = uniform_index(sampler.next_f32(), n);
             let sampling = DiffuseSampling {
                 lobe: candidates.lobe(chosen),
                 chosen,
@@ -1234,7 +1235,7 @@ mod tests {
             let (wi, pdf) = sampling.sample(ns, &mut sampler);
             assert!(pdf > 0.0, "{wi} has density {pdf}");
             let relative = (pdf - sampling.pdf(ns, wi)).abs() / pdf;
-            assert!(relative < 0.02 || wi.dot(ns) < 0.0, "sample pdf {pdf} vs pdf() at {wi}");
+            assert!(relative < 0.02, "sample pdf {pdf} vs pdf() at {wi}");
             for k in 0..2 {
                 let GlowLobe::Point(axis, lobe) = candidates.lobe(k) else {
                     unreachable!("candidates 0 and 1 are lamps")

@@ -450,7 +450,7 @@ impl PointGlowLobe {
             },
             u.y,
         );
-        (wi, self.psi.q[k] / (2.0 * PI * (sin as f32).max(1e-12)))
+        (wi, self.cell_pdf(k, sin as f32))
     }
 
     /// The solid-angle pdf of `wi` (unit) about the unit `axis`.
@@ -459,13 +459,19 @@ impl PointGlowLobe {
         // sin ψ = |axis × wi| and ψ = atan2(sin, cos): precise both near 0 and near π.
         // The density only needs the cell of ψ ([`angle_cell`], the same as `pdf_at`'s).
         let sin = axis.cross(wi).length();
-        self.psi.q[angle_cell(sin, axis.dot(wi))] / (2.0 * PI * sin.max(1e-12))
+        self.cell_pdf(angle_cell(sin, axis.dot(wi)), sin)
+    }
+
+    /// The solid-angle pdf of a direction in angle cell `k`, given sin ψ: q_k / (2π sin ψ).
+    #[inline]
+    fn cell_pdf(&self, k: usize, sin_psi: f32) -> f32 {
+        self.psi.q[k] / (2.0 * PI * sin_psi.max(1e-12))
     }
 
     /// The solid-angle pdf at angle `psi` from the axis, given sin ψ.
     #[inline]
     pub fn pdf_at(&self, psi: f32, sin_psi: f32) -> f32 {
-        self.psi.density(psi) / (2.0 * PI * sin_psi.max(1e-12))
+        self.cell_pdf(cell(psi), sin_psi)
     }
 }
 
@@ -603,11 +609,6 @@ mod tests {
         }
     }
 
-    /// The glow lobe's samples follow its pdf: chi-square over 64 bins regular in √(ψ/π) (which
-    /// resolves the peak) × 4 in azimuth, 256 000 samples, the expected counts by the midpoint
-    /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
-    /// the sphere; [`crate::testing::assert_chi_square`] (p > 10⁻³). The shared
-    /// `chi_square_sphere` bins uniformly in cos ψ, which puts the lobe's peak in one bin.
     /// [`angle_cell`] is the cell of libm's `atan2f` for every pair tried: random directions, and
     /// angles at every cell edge and a few floats either side (where the estimate must defer to
     /// libm), at several scales of (y, x). The estimate's largest relative difference from `atan2f`
@@ -674,6 +675,11 @@ mod tests {
         assert!(decided > 200_000 * 9 / 10, "{decided} of {} decided", pairs.len());
     }
 
+    /// The glow lobe's samples follow its pdf: chi-square over 64 bins regular in √(ψ/π) (which
+    /// resolves the peak) × 4 in azimuth, 256 000 samples, the expected counts by the midpoint
+    /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
+    /// the sphere; [`crate::testing::assert_chi_square`] (p > 10⁻³). The shared
+    /// `chi_square_sphere` bins uniformly in cos ψ, which puts the lobe's peak in one bin.
     #[test]
     fn the_glow_lobe_samples_its_pdf() {
         let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
