@@ -34,7 +34,7 @@
 //! so it is an option only. The equiangular angle is drawn uniformly (Kulla & Fajardo) with
 //! probability 1/4 and else from the phase function ([`crate::phase_equiangular`]), whose
 //! density ∝ p(θ)/r² also cancels the forward peak of water's particle phase functions toward a
-//! lamp ahead of the segment. Russian roulette after `rr_depth` vertices.
+//! lamp ahead of the segment.
 //!
 //! Forward glow: in a forward-scattering medium a diffuse surface is lit not only by a point,
 //! spot or directional light itself but by the light's forward-scattered halo, which arrives
@@ -62,6 +62,17 @@
 //! brightest pixel of `direct` and `backscatter` over the 12 frames from 4660 to 155, and the
 //! 99.9th percentile of `backscatter` in the worst frame from 7.7 to 4.9
 //! (`tools/mitsuba/exr_stats.py` on the frames before and after).
+//!
+//! Russian roulette after `rr_depth` vertices survives with q = min(0.95, max β · g), where g is
+//! the product over the path's vertices of (the density its direction was drawn with) / (the
+//! density of plain cosine or phase sampling). A lobe-drawn direction toward a lamp has a small β
+//! *because* the glow it will collect is large; roulette on β alone (pbrt-v4's and Mitsuba's
+//! rule) ended most such paths and multiplied the survivors' large contributions by 1/β. With g
+//! the survival is that of the same path without the lobes, as in adjoint-driven roulette (Vorba &
+//! Křivánek 2016, survival ∝ throughput × expected radiance) with the lobes' density ratio standing
+//! in for the radiance. 32-spp RMSE against a 512-spp render without roulette (128 × 96): harbour
+//! preset 3.11 → 0.59, coastal 1.07 → 0.36, `spot-seafloor.toml` 0.288 → 0.104,
+//! `tools/mitsuba/scenes/bench-spot.toml` (256 × 192) 0.026 → 0.0072, at 0–15 % more time.
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
@@ -345,6 +356,18 @@ impl DistanceDensity {
     }
 }
 
+/// A direction sampled at a medium vertex ([`Integrator::sample_medium_direction`]).
+#[derive(Clone, Copy, Debug)]
+struct MediumDirection {
+    dir_out: Vec3,
+    /// The phase function's value.
+    value: SampledSpectrum,
+    /// The density of the mixture of phase function and glow lobes the direction was drawn from.
+    pdf: f32,
+    /// The phase function's own sampling density of the direction.
+    phase_pdf: f32,
+}
+
 /// A distance-sampled scattering point on a medium segment: distance, transmittance e^{−σ_t t}
 /// there, and the density it was drawn with (computed once, used by NEE and the path weight).
 #[derive(Clone, Copy, Debug)]
@@ -514,41 +537,55 @@ impl<'s> Integrator<'s> {
     /// phase-sampled direction finds as rarely as a cosine-sampled one does at a surface). The
     /// weight is the phase function over the mixture's marginal density
     /// ([`Self::medium_direction_mixture`], the lobes of all those lights averaged), which NEE
-    /// toward area lights uses as well. Returns the direction, the phase function's value there
-    /// and that density.
+    /// toward area lights uses as well.
     #[inline]
-    fn sample_medium_direction(
-        &self,
-        x: Vec3,
-        dir_in: Vec3,
-        ctx: &mut PathContext,
-    ) -> Option<(Vec3, SampledSpectrum, f32)> {
+    fn sample_medium_direction(&self, x: Vec3, dir_in: Vec3, ctx: &mut PathContext) -> Option<MediumDirection> {
         let phase = &self.scene.medium.phase;
         let n = self.medium_glow_lights.len();
         let pick = (n > 0).then(|| self.medium_glow_lights[uniform_index(ctx.sampler.next_f32(), n)]);
         let u = ctx.sampler.next_2d();
         let Some(pick) = pick else {
             let ps = phase.sample(&ctx.wl, dir_in, u);
-            return (ps.pdf > 0.0).then_some((ps.dir_out, ps.value, ps.pdf));
+            return (ps.pdf > 0.0).then_some(MediumDirection {
+                dir_out: ps.dir_out,
+                value: ps.value,
+                pdf: ps.pdf,
+                phase_pdf: ps.pdf,
+            });
         };
         let lobe_sample = match self.glow_axis(pick, x) {
             Some(axis) if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY => Some(self.point_glow.sample(axis, u)),
             _ => None,
         };
-        let (dir_out, value, pdf) = match lobe_sample {
+        let (dir_out, value, pdf, phase_pdf) = match lobe_sample {
             Some((dir_out, lobe)) => {
                 // The chosen lobe's pdf from the sampled angle (precise next to its axis).
                 let (value, phase_pdf) = phase.eval_and_pdf(&ctx.wl, dir_in, dir_out);
                 let others = self.medium_glow_pdf_sum(x, dir_out, Some(pick));
-                (dir_out, value, self.medium_direction_mixture(phase_pdf, lobe + others))
+                (
+                    dir_out,
+                    value,
+                    self.medium_direction_mixture(phase_pdf, lobe + others),
+                    phase_pdf,
+                )
             }
             None => {
                 let ps = phase.sample(&ctx.wl, dir_in, u);
                 let lobes = self.medium_glow_pdf_sum(x, ps.dir_out, None);
-                (ps.dir_out, ps.value, self.medium_direction_mixture(ps.pdf, lobes))
+                (
+                    ps.dir_out,
+                    ps.value,
+                    self.medium_direction_mixture(ps.pdf, lobes),
+                    ps.pdf,
+                )
             }
         };
-        (pdf > 0.0).then_some((dir_out, value, pdf))
+        (pdf > 0.0).then_some(MediumDirection {
+            dir_out,
+            value,
+            pdf,
+            phase_pdf,
+        })
     }
 
     /// The unit direction from `x` toward point or spot light `light`.
@@ -717,6 +754,10 @@ impl<'s> Integrator<'s> {
         let scene = self.scene;
         let s = &self.settings;
         let mut l = Vec4::ZERO;
+        // Π over the vertices of (the density a direction was drawn with) / (the density of
+        // plain cosine or phase sampling): what the glow lobes took out of β in anticipation of a
+        // lamp's glow, given back to Russian roulette below.
+        let mut guide = 1.0f32;
         loop {
             let last = depth >= s.max_depth;
             // Scatter at the vertex: NEE (surfaces; medium vertices had theirs in scatter_nee) and a new direction.
@@ -742,6 +783,7 @@ impl<'s> Integrator<'s> {
                             }
                             // f cos / pdf = (ρ/π) cos / p_mix (= ρ for plain cosine sampling).
                             beta *= rho * (cos / (std::f32::consts::PI * pdf));
+                            guide *= pdf / (cos / std::f32::consts::PI);
                             (h.p + h.ng * ray_epsilon(h.p), wi, pdf)
                         }
                         Material::Dielectric { ior } => {
@@ -769,11 +811,12 @@ impl<'s> Integrator<'s> {
                     if last {
                         break;
                     }
-                    let Some((dir_out, value, pdf)) = self.sample_medium_direction(*x, *dir_in, ctx) else {
+                    let Some(d) = self.sample_medium_direction(*x, *dir_in, ctx) else {
                         break;
                     };
-                    beta *= value / pdf;
-                    (*x, dir_out, pdf)
+                    beta *= d.value / d.pdf;
+                    guide *= d.pdf / d.phase_pdf;
+                    (*x, d.dir_out, d.pdf)
                 }
                 Vertex::WaterSurface { x, dir_out } => {
                     if last {
@@ -782,9 +825,10 @@ impl<'s> Integrator<'s> {
                     (*x - Vec3::Z * ray_epsilon(*x), *dir_out, f32::INFINITY)
                 }
             };
-            // Russian roulette.
+            // Russian roulette on the throughput the path would have had without the glow lobes,
+            // β · guide (module doc); any q in (0, 1] keeps the estimate unbiased.
             if depth >= s.rr_depth {
-                let q = beta.max_element().min(0.95);
+                let q = (beta.max_element() * guide).min(0.95);
                 if !(q > 0.0) || ctx.sampler.next_f32() >= q {
                     break;
                 }

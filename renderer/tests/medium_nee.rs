@@ -278,3 +278,69 @@ fn phase_weighted_equiangular_sampling_matches_quadrature_in_forward_peaked_wate
         "relative standard errors (plain, default, phase only): {se_of:?}"
     );
 }
+
+/// Russian roulette after glow-lobe sampling: same mean as no roulette, and little more variance.
+///
+/// A spot beside the camera shines into forward-scattering water of albedo 0.92 (HG g = 0.9);
+/// the camera ray's radiance is mostly multiple scattering. Medium vertices draw directions from
+/// the phase function or from the lamp's glow lobe (the default integrator). A lobe-drawn direction
+/// toward the lamp has a small throughput β because the glow it collects is large; roulette with
+/// survival β (as before) killed most such paths and multiplied the survivors' contributions by
+/// 1/β: with these seeds the variance per path was 1635× that without roulette (one path in 10⁵
+/// carried most of it). Roulette on β times the lobes' density ratio (`radiance_from`) must keep
+/// the mean within 4 standard errors of the estimate without roulette (10⁵ paths each) and raise
+/// the variance by less than 40 % (it is 13 %), for roulette from the first vertex on.
+#[test]
+fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
+    let mut scene = spot_scene(
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(-0.1, 0.0, 1.0),
+        40.0,
+        40.0,
+        Some(-1.0),
+    );
+    scene.medium.sigma_a = Spectrum::constant(0.1);
+    scene.medium.sigma_s = Spectrum::constant(1.15);
+    scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
+    let moments = |rr_depth: u32| {
+        let integrator = Integrator::new(
+            &scene,
+            IntegratorSettings {
+                max_depth: 6,
+                rr_depth,
+                equiangular: true,
+            },
+        );
+        let n = 100_000u64;
+        let rays = Cell::new(0);
+        let (mut s1, mut s2) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            let mut sampler = Sampler::new(77, i, 0);
+            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+            let s = integrator.camera_sample(
+                Vec3::ZERO,
+                Vec3::new(0.05, 0.0, 1.0).normalize(),
+                wl,
+                &mut sampler,
+                &rays,
+            );
+            let v = (s.direct + s.backscatter).x as f64;
+            s1 += v;
+            s2 += v * v;
+        }
+        let mean = s1 / n as f64;
+        let var = (s2 / n as f64 - mean * mean) * n as f64 / (n - 1) as f64;
+        (mean, var, var / n as f64)
+    };
+    let (m0, v0, se0) = moments(100);
+    let (m1, v1, se1) = moments(1);
+    assert!(
+        (m1 - m0).abs() < 4.0 * (se0 + se1).sqrt(),
+        "mean {m1} with roulette vs {m0} without"
+    );
+    assert!(
+        v1 < 1.4 * v0,
+        "variance {v1:.4e} with roulette vs {v0:.4e} without ({:.2}x)",
+        v1 / v0
+    );
+}
