@@ -184,7 +184,14 @@ pub struct RenderSection {
     pub seed: u64,
     /// Maximum scattering vertices per path.
     pub max_depth: u32,
-    /// Vertices before Russian roulette.
+    /// Vertices before Russian roulette. The default, 8, is the default `max_depth`: no roulette
+    /// unless a scene asks for deeper paths. Measured with the roulette of
+    /// [`crate::integrator`] at 32 spp against 512-spp renders without it (128 × 96), roulette
+    /// from vertex 4 lost efficiency (RMSE² × time) on four of five scenes: `spot-seafloor.toml`
+    /// 2.2× (max_depth 6) and 2.1× (max_depth 8), its coastal preset 1.5×, `sun-seafloor.toml`
+    /// 1.16×; it won 1.25× in the harbour preset. Lamp-lit water's deep vertices near a lamp
+    /// contribute far more than their throughput says, so roulette on the throughput costs more
+    /// variance than time it saves on paths of a few vertices.
     pub rr_depth: u32,
     /// Equiangular sampling toward point and spot lights.
     pub equiangular: bool,
@@ -199,7 +206,7 @@ impl Default for RenderSection {
             spp: 64,
             seed: 0,
             max_depth: 8,
-            rr_depth: 4,
+            rr_depth: 8,
             equiangular: true,
             exposure: 1.0,
         }
