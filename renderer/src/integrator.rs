@@ -65,14 +65,18 @@
 //!
 //! Russian roulette after `rr_depth` vertices survives with q = min(0.95, max β · g), where g is
 //! the product over the path's vertices of (the density its direction was drawn with) / (the
-//! density of plain cosine or phase sampling). A lobe-drawn direction toward a lamp has a small β
-//! *because* the glow it will collect is large; roulette on β alone (pbrt-v4's and Mitsuba's
-//! rule) ended most such paths and multiplied the survivors' large contributions by 1/β. With g
-//! the survival is that of the same path without the lobes, as in adjoint-driven roulette (Vorba &
-//! Křivánek 2016, survival ∝ throughput × expected radiance) with the lobes' density ratio standing
-//! in for the radiance. 32-spp RMSE against a 512-spp render without roulette (128 × 96): harbour
-//! preset 3.11 → 0.59, coastal 1.07 → 0.36, `spot-seafloor.toml` 0.288 → 0.104,
-//! `tools/mitsuba/scenes/bench-spot.toml` (256 × 192) 0.026 → 0.0072, at 0–15 % more time.
+//! density of plain cosine or phase sampling): 1 in scenes without glow lobes, which are scenes
+//! with no point, spot or directional light and no sun. A lobe-drawn direction toward a light has a
+//! small β *because* the glow it will collect is large; roulette on the throughput alone (pbrt-v4
+//! and Mitsuba use β · η²) ended most such paths and multiplied the survivors' large contributions
+//! by 1/β. With g the survival is that of the same path without the lobes, as in adjoint-driven
+//! roulette (Vorba & Křivánek 2016, survival ∝ throughput × expected radiance) with the lobes'
+//! density ratio standing in for the radiance. 32-spp RMSE at `rr_depth` 4 against a 512-spp
+//! render without roulette (128 × 96): harbour preset 3.11 → 0.59, coastal 1.07 → 0.36,
+//! `spot-seafloor.toml` 0.288 → 0.104, `tools/mitsuba/scenes/bench-spot.toml` (256 × 192, its
+//! `rr_depth` 3) 0.026 → 0.0072, at 0–15 % more time. Even so, roulette on paths of a few vertices
+//! costs more variance than time it saves in lamp-lit water, and the scene files' default
+//! `rr_depth` is the default `max_depth`, 8 (measurements in [`crate::description`]).
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
@@ -754,9 +758,9 @@ impl<'s> Integrator<'s> {
         let scene = self.scene;
         let s = &self.settings;
         let mut l = Vec4::ZERO;
-        // Π over the vertices of (the density a direction was drawn with) / (the density of
-        // plain cosine or phase sampling): what the glow lobes took out of β in anticipation of a
-        // lamp's glow, given back to Russian roulette below.
+        // g of the module doc: Π over the vertices of (the density a direction was drawn with) /
+        // (the density of plain cosine or phase sampling), what the glow lobes took out of β in
+        // anticipation of a light's glow, given back to Russian roulette below.
         let mut guide = 1.0f32;
         loop {
             let last = depth >= s.max_depth;
@@ -826,10 +830,15 @@ impl<'s> Integrator<'s> {
                 }
             };
             // Russian roulette on the throughput the path would have had without the glow lobes,
-            // β · guide (module doc); any q in (0, 1] keeps the estimate unbiased.
+            // β · g (module doc); any q in (0, 1] that depends only on the path so far keeps the
+            // estimate unbiased. A NaN (β = 0 with g = ∞) ends the path before `min` could hide it.
             if depth >= s.rr_depth {
-                let q = (beta.max_element() * guide).min(0.95);
-                if !(q > 0.0) || ctx.sampler.next_f32() >= q {
+                let throughput = beta.max_element() * guide;
+                if !(throughput > 0.0) {
+                    break;
+                }
+                let q = throughput.min(0.95);
+                if ctx.sampler.next_f32() >= q {
                     break;
                 }
                 beta /= q;

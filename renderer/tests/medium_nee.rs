@@ -5,7 +5,8 @@
 //!
 //! Single scattering is compared with an f64 quadrature of its definition (also with a
 //! forward-peaked Fournier–Forand phase function on a ray heading at the lamp); multiple scattering
-//! over a diffuse floor with the previous estimator (both strategies on the whole segment). Fixed
+//! over a diffuse floor with the previous estimator (both strategies on the whole segment); and
+//! Russian roulette after glow-lobe sampling against no roulette (mean and variance). Fixed
 //! seeds; agreement within 4 standard errors.
 
 use std::cell::Cell;
@@ -281,15 +282,17 @@ fn phase_weighted_equiangular_sampling_matches_quadrature_in_forward_peaked_wate
 
 /// Russian roulette after glow-lobe sampling: same mean as no roulette, and little more variance.
 ///
-/// A spot beside the camera shines into forward-scattering water of albedo 0.92 (HG g = 0.9);
-/// the camera ray's radiance is mostly multiple scattering. Medium vertices draw directions from
-/// the phase function or from the lamp's glow lobe (the default integrator). A lobe-drawn direction
-/// toward the lamp has a small throughput β because the glow it collects is large; roulette with
-/// survival β (as before) killed most such paths and multiplied the survivors' contributions by
-/// 1/β: with these seeds the variance per path was 1635× that without roulette (one path in 10⁵
-/// carried most of it). Roulette on β times the lobes' density ratio (`radiance_from`) must keep
-/// the mean within 4 standard errors of the estimate without roulette (10⁵ paths each) and raise
-/// the variance by less than 40 % (it is 13 %), for roulette from the first vertex on.
+/// A spot beside the camera shines into forward-scattering water of albedo 0.92 (HG g = 0.9)
+/// over a floor at z = −1; the camera ray's radiance is mostly multiple scattering. Medium
+/// vertices draw directions from the phase function or from the lamp's glow lobe (the default
+/// integrator). A lobe-drawn direction toward the lamp has a small throughput β because the glow
+/// it collects is large; roulette with survival β (as before) killed most such paths and multiplied
+/// the survivors' contributions by 1/β: with these seeds the variance per path was 1635× that
+/// without roulette (one path in 10⁵ carried most of it). With roulette on β times the lobes'
+/// density ratio (`radiance_from`), from the first vertex on, 10⁵ paths with and without roulette
+/// on the same sampler seeds must have the same mean (the mean of the per-path differences within
+/// 4 of its standard errors), the variance may rise by less than 40 % (it is 13 %), and roulette
+/// must still end paths (fewer than 90 % of the rays traced without it).
 #[test]
 fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
     let mut scene = spot_scene(
@@ -302,45 +305,52 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
     scene.medium.sigma_a = Spectrum::constant(0.1);
     scene.medium.sigma_s = Spectrum::constant(1.15);
     scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
-    let moments = |rr_depth: u32| {
-        let integrator = Integrator::new(
+    let integrator = |rr_depth: u32| {
+        Integrator::new(
             &scene,
             IntegratorSettings {
                 max_depth: 6,
                 rr_depth,
                 equiangular: true,
             },
-        );
-        let n = 100_000u64;
-        let rays = Cell::new(0);
-        let (mut s1, mut s2) = (0.0f64, 0.0f64);
-        for i in 0..n {
-            let mut sampler = Sampler::new(77, i, 0);
-            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
-            let s = integrator.camera_sample(
-                Vec3::ZERO,
-                Vec3::new(0.05, 0.0, 1.0).normalize(),
-                wl,
-                &mut sampler,
-                &rays,
-            );
-            let v = (s.direct + s.backscatter).x as f64;
-            s1 += v;
-            s2 += v * v;
-        }
-        let mean = s1 / n as f64;
-        let var = (s2 / n as f64 - mean * mean) * n as f64 / (n - 1) as f64;
-        (mean, var, var / n as f64)
+        )
     };
-    let (m0, v0, se0) = moments(100);
-    let (m1, v1, se1) = moments(1);
+    let (without, with) = (integrator(100), integrator(1));
+    let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
+    let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
+    let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
+        let mut sampler = Sampler::new(77, i, 0);
+        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+        let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
+        (s.direct + s.backscatter).x as f64
+    };
+    let n = 100_000u64;
+    let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
+    for i in 0..n {
+        let v0 = sample(&without, i, &rays_without);
+        let v1 = sample(&with, i, &rays_with);
+        (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
+        (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
+    }
+    let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
+    let (v0, v1) = (var(s0, s00), var(s1, s11));
+    let mean_difference = sd / n as f64;
+    let se_difference = (var(sd, sdd) / n as f64).sqrt();
     assert!(
-        (m1 - m0).abs() < 4.0 * (se0 + se1).sqrt(),
-        "mean {m1} with roulette vs {m0} without"
+        mean_difference.abs() < 4.0 * se_difference,
+        "mean {} with roulette vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
+        s1 / n as f64,
+        s0 / n as f64
     );
     assert!(
         v1 < 1.4 * v0,
         "variance {v1:.4e} with roulette vs {v0:.4e} without ({:.2}x)",
         v1 / v0
+    );
+    assert!(
+        (rays_with.get() as f64) < 0.9 * rays_without.get() as f64,
+        "roulette ended no paths: {} rays with, {} without",
+        rays_with.get(),
+        rays_without.get()
     );
 }

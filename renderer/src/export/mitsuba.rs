@@ -19,7 +19,7 @@
 //! | HG, two-term HG | `hg`, `blendphase` of two `hg` | exact |
 //! | Petzold, Fournier–Forand, pure water | `tabphase` on a regular grid in cos θ | node values are the mass of each node's cell, so the table keeps the function's mass to half a cell |
 //! | water mixture (per-wavelength weights) | `blendphase` with the weight at 550 nm | approximate (listed) |
-//! | `max_depth` vertices, `rr_depth` | `volpath` `max_depth` + 1, `rr_depth` + 1 | Mitsuba counts the camera segment as depth 1 |
+//! | `max_depth` vertices, `rr_depth` | `volpath` `max_depth` + 1, `rr_depth` + 1 | Mitsuba counts the camera segment as depth 1; its roulette survives with β · η², Turbid's with β · g (glow lobes, `integrator`): same expectation, different noise |
 //!
 //! Spectra are written over Turbid's range 380–720 nm and are zero outside it, so that Mitsuba,
 //! which samples 360–830 nm, integrates the same band; both normalise XYZ by ∫ȳ (106.86 vs
