@@ -189,7 +189,7 @@ pub struct RenderSection {
     /// [`crate::integrator`] at 32 spp against 512-spp renders without it (128 × 96), roulette
     /// from vertex 4 lost efficiency (RMSE² × time) on four of five scenes: `spot-seafloor.toml`
     /// 2.2× (max_depth 6) and 2.1× (max_depth 8), its coastal preset 1.5×, `sun-seafloor.toml`
-    /// 1.16×; it won 1.25× in the harbour preset. Lamp-lit water's deep vertices near a lamp
+    /// 1.16×; it won 1.2× in the harbour preset. Lamp-lit water's deep vertices near a lamp
     /// contribute far more than their throughput says, so roulette on the throughput costs more
     /// variance than time it saves on paths of a few vertices.
     pub rr_depth: u32,
