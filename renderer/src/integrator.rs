@@ -72,8 +72,8 @@
 //! by 1/β. With g the survival is that of the same path without the lobes, as in adjoint-driven
 //! roulette (Vorba & Křivánek 2016, survival ∝ throughput × expected radiance) with the lobes'
 //! density ratio standing in for the radiance. 32-spp RMSE at `rr_depth` 4 against a 512-spp
-//! render without roulette (128 × 96): harbour preset 3.11 → 0.59, coastal 1.07 → 0.36,
-//! `spot-seafloor.toml` 0.288 → 0.104, `tools/mitsuba/scenes/bench-spot.toml` (256 × 192, its
+//! render without roulette (128 × 96): harbour preset 3.11 → 0.57, coastal 1.07 → 0.36,
+//! `spot-seafloor.toml` 0.288 → 0.097, `tools/mitsuba/scenes/bench-spot.toml` (256 × 192, its
 //! `rr_depth` 3) 0.026 → 0.0072, at 0–15 % more time. Even so, roulette on paths of a few vertices
 //! costs more variance than time it saves in lamp-lit water, and the scene files' default
 //! `rr_depth` is the default `max_depth`, 8 (measurements in [`crate::description`]).
