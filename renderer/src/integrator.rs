@@ -548,48 +548,37 @@ impl<'s> Integrator<'s> {
         let n = self.medium_glow_lights.len();
         let pick = (n > 0).then(|| self.medium_glow_lights[uniform_index(ctx.sampler.next_f32(), n)]);
         let u = ctx.sampler.next_2d();
-        let Some(pick) = pick else {
-            let ps = phase.sample(&ctx.wl, dir_in, u);
-            return (ps.pdf > 0.0).then_some(MediumDirection {
-                dir_out: ps.dir_out,
-                value: ps.value,
-                pdf: ps.pdf,
-                phase_pdf: ps.pdf,
-            });
-        };
-        let lobe_sample = match self.glow_axis(pick, x) {
-            Some(axis) if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY => Some(self.point_glow.sample(axis, u)),
+        let lobe_sample = pick.and_then(|pick| match self.glow_axis(pick, x) {
+            Some(axis) if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY => {
+                Some((pick, self.point_glow.sample(axis, u)))
+            }
             _ => None,
-        };
-        let (dir_out, value, pdf, phase_pdf) = match lobe_sample {
-            Some((dir_out, lobe)) => {
+        });
+        let d = match lobe_sample {
+            Some((pick, (dir_out, lobe))) => {
                 // The chosen lobe's pdf from the sampled angle (precise next to its axis).
                 let (value, phase_pdf) = phase.eval_and_pdf(&ctx.wl, dir_in, dir_out);
                 let others = self.medium_glow_pdf_sum(x, dir_out, Some(pick));
-                (
+                MediumDirection {
                     dir_out,
                     value,
-                    self.medium_direction_mixture(phase_pdf, lobe + others),
+                    pdf: self.medium_direction_mixture(phase_pdf, lobe + others),
                     phase_pdf,
-                )
+                }
             }
             None => {
+                // Without glow lights the mixture is the phase function's own density.
                 let ps = phase.sample(&ctx.wl, dir_in, u);
                 let lobes = self.medium_glow_pdf_sum(x, ps.dir_out, None);
-                (
-                    ps.dir_out,
-                    ps.value,
-                    self.medium_direction_mixture(ps.pdf, lobes),
-                    ps.pdf,
-                )
+                MediumDirection {
+                    dir_out: ps.dir_out,
+                    value: ps.value,
+                    pdf: self.medium_direction_mixture(ps.pdf, lobes),
+                    phase_pdf: ps.pdf,
+                }
             }
         };
-        (pdf > 0.0).then_some(MediumDirection {
-            dir_out,
-            value,
-            pdf,
-            phase_pdf,
-        })
+        (d.pdf > 0.0).then_some(d)
     }
 
     /// The unit direction from `x` toward point or spot light `light`.
