@@ -11,9 +11,16 @@ machine, in one run: paths/s at equal spp, and RMSE against a converged referenc
   subtracted from each RMSE^2 (estimated from two half-renders).
 - Equal time: each renderer gets the wall time Mitsuba llvm_ad_spectral took at --spp; Turbid's
   spp is set from its measured paths/s to fill that time.
-Each measurement is repeated --repeats times and the median is reported.
+- Equal error: Mitsuba llvm_ad_spectral keeps rendering --spp passes (new seeds, averaged) until
+  its RMSE is at most Turbid's at --spp, or until --max-error-spp; the spp (and time) where it
+  meets that RMSE is interpolated in log-log between the two checkpoints that bracket it
+  (RMSE ~ spp^-1/2 beyond the last one if it never does, flagged as extrapolated). The ratio of
+  that time to Turbid's is the speed-up at equal error; when Mitsuba never gets there, its time
+  at --max-error-spp over Turbid's is a measured lower bound of it (Mitsuba's firefly-dominated
+  RMSE does not fall as spp^-1/2 reliably, so the bound is the figure to quote).
+Each measurement at --spp is repeated --repeats times and the median is reported.
 
-    python tools/mitsuba/bench.py --out DIR [--spp 16] [--repeats 3] [--ref-spp 512]
+    python tools/mitsuba/bench.py --out DIR [--spp 16] [--repeats 3] [--ref-spp 512] [--max-error-spp 4096]
 """
 import argparse
 import json
@@ -48,12 +55,49 @@ def rmse(img, ref, ref_var):
     return float(np.sqrt(max(np.mean((img - ref) ** 2) - ref_var, 0.0)))
 
 
+def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
+    """Mitsuba llvm_ad_spectral, --spp passes averaged, checkpointed at --spp x 4^k, until its RMSE
+    is at most `target`: the spp and seconds at which it is, interpolated (module doc)."""
+    mi.set_variant("llvm_ad_spectral")
+    scene = mi.load_file(str(xml), spp=args.spp)
+    mi.render(scene, spp=1, seed=999)  # compile the kernels
+    acc, secs, passes, checkpoints = None, 0.0, 0, []
+    next_check = args.spp
+    while True:
+        t0 = time.perf_counter()
+        img = np.array(mi.render(scene, spp=args.spp, seed=5000 + passes), dtype=np.float64)[..., :3]
+        secs += time.perf_counter() - t0
+        acc = img if acc is None else acc + img
+        passes += 1
+        spp = passes * args.spp
+        if spp < next_check:
+            continue
+        checkpoints.append({"spp": spp, "seconds": secs, "rmse": rmse(acc / passes, ref, ref_var)})
+        next_check *= 4
+        if checkpoints[-1]["rmse"] <= target or next_check > args.max_error_spp:
+            break
+    last = checkpoints[-1]
+    if last["rmse"] <= target and len(checkpoints) > 1:
+        prev = checkpoints[-2]
+        # log RMSE linear in log spp between the bracketing checkpoints.
+        f = np.log(prev["rmse"] / target) / np.log(prev["rmse"] / last["rmse"])
+        spp = float(np.exp(np.log(prev["spp"]) + f * np.log(last["spp"] / prev["spp"])))
+        extrapolated = False
+    elif last["rmse"] <= target:
+        spp, extrapolated = float(last["spp"]), False
+    else:
+        spp, extrapolated = last["spp"] * (last["rmse"] / target) ** 2, True
+    return {"rmse": target, "mitsuba_spp": spp, "mitsuba_seconds": last["seconds"] * spp / last["spp"],
+            "extrapolated": extrapolated, "checkpoints": checkpoints}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ref-spp", type=int, default=512)
+    ap.add_argument("--max-error-spp", type=int, default=4096)
     ap.add_argument("--turbid", type=Path, default=REPO / "target" / "release" / "turbid")
     args = ap.parse_args()
     if "DRJIT_LIBLLVM_PATH" not in os.environ:
@@ -116,12 +160,18 @@ def main():
                                  "paths_per_second": 256 * 192 * spp_eq / statistics.median(e_secs),
                                  "rmse": statistics.median(e_rmse)}
 
+    equal_error = mitsuba_to_error(mi, xml, args, ref, ref_var, rows["turbid"]["rmse"])
+    equal_error["turbid_seconds"] = rows["turbid"]["seconds"]
+    equal_error["speedup"] = equal_error["mitsuba_seconds"] / rows["turbid"]["seconds"]
+    equal_error["speedup_lower_bound"] = equal_error["checkpoints"][-1]["seconds"] / rows["turbid"]["seconds"]
+
     ms = rows["mitsuba_llvm_ad_spectral"]
     summary = {
         "scene": str(SCENE.relative_to(REPO)), "resolution": [256, 192], "repeats": args.repeats,
         "reference_spp": args.ref_spp, "mitsuba": mi.__version__, "cores": os.cpu_count(), "rows": rows,
         "paths_per_second_ratio": rows["turbid"]["paths_per_second"] / ms["paths_per_second"],
         "equal_time_rmse_ratio": rows["turbid_equal_time"]["rmse"] / ms["rmse"],
+        "equal_error": equal_error,
     }
     (args.out / "bench.json").write_text(json.dumps(summary, indent=2) + "\n")
     lines = ["| renderer | spp | seconds (median) | Mpaths/s | RMSE vs reference |", "|---|---|---|---|---|"]
@@ -130,6 +180,18 @@ def main():
     lines.append("")
     lines.append(f"Turbid / Mitsuba llvm_ad_spectral paths/s: {summary['paths_per_second_ratio']:.2f}x; "
                  f"equal-time RMSE ratio: {summary['equal_time_rmse_ratio']:.3f}")
+    lines.append("")
+    lines.append("Mitsuba llvm_ad_spectral toward Turbid's RMSE at equal spp (spp, seconds, RMSE): "
+                 + ", ".join(f"{c['spp']} / {c['seconds']:.1f} s / {c['rmse']:.5f}" for c in equal_error["checkpoints"]))
+    how = "extrapolated as spp^-1/2" if equal_error["extrapolated"] else "interpolated"
+    lines.append(f"Equal error ({equal_error['rmse']:.5f}): Mitsuba needs {equal_error['mitsuba_spp']:.0f} spp, "
+                 f"{equal_error['mitsuba_seconds']:.1f} s ({how}); Turbid {args.spp} spp, "
+                 f"{equal_error['turbid_seconds']:.2f} s: Turbid {equal_error['speedup']:.0f}x faster at equal error")
+    if equal_error["extrapolated"]:
+        last = equal_error["checkpoints"][-1]
+        lines.append(f"Measured bound: Mitsuba at {last['spp']} spp ({last['seconds']:.1f} s) still has "
+                     f"{last['rmse'] / equal_error['rmse']:.1f}x Turbid's RMSE: Turbid at least "
+                     f"{equal_error['speedup_lower_bound']:.0f}x faster at equal error")
     (args.out / "bench.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
