@@ -17,7 +17,8 @@ machine, in one run: paths/s at equal spp, and RMSE against a converged referenc
   (RMSE ~ spp^-1/2 beyond the last one if it never does, flagged as extrapolated). The ratio of
   that time to Turbid's is the speed-up at equal error; when Mitsuba never gets there, its time
   at --max-error-spp over Turbid's is a measured lower bound of it (Mitsuba's firefly-dominated
-  RMSE does not fall as spp^-1/2 reliably, so the bound is the figure to quote).
+  RMSE does not fall as spp^-1/2 reliably, so the bound is the figure to quote). equal-error.png
+  shows Turbid at --spp, Mitsuba at --spp and at its last checkpoint, and the reference.
 Each measurement at --spp is repeated --repeats times and the median is reported.
 
     python tools/mitsuba/bench.py --out DIR [--spp 16] [--repeats 3] [--ref-spp 512] [--max-error-spp 4096]
@@ -55,6 +56,15 @@ def rmse(img, ref, ref_var):
     return float(np.sqrt(max(np.mean((img - ref) ** 2) - ref_var, 0.0)))
 
 
+def write_sheet(mi, path, images):
+    """The linear-RGB images side by side as one sRGB PNG, all at one exposure: the last image's
+    99.5th percentile maps to white."""
+    scale = 1.0 / max(float(np.percentile(images[-1], 99.5)), 1e-12)
+    sheet = np.concatenate([np.clip(i * scale, 0.0, None) for i in images], axis=1).astype(np.float32)
+    bmp = mi.Bitmap(sheet, mi.Bitmap.PixelFormat.RGB)
+    bmp.convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, srgb_gamma=True).write(str(path))
+
+
 def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
     """Mitsuba llvm_ad_spectral, --spp passes averaged, checkpointed at --spp x 4^k, until its RMSE
     is at most `target`: the spp and seconds at which it is, interpolated (module doc)."""
@@ -88,7 +98,7 @@ def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
     else:
         spp, extrapolated = last["spp"] * (last["rmse"] / target) ** 2, True
     return {"rmse": target, "mitsuba_spp": spp, "mitsuba_seconds": last["seconds"] * spp / last["spp"],
-            "extrapolated": extrapolated, "checkpoints": checkpoints}
+            "extrapolated": extrapolated, "checkpoints": checkpoints}, acc / passes
 
 
 def main():
@@ -128,7 +138,10 @@ def main():
         exr, secs, paths = turbid(args.turbid, args.out / f"turbid{k}", args.spp, 10 + k)
         mi.set_variant("scalar_rgb")
         t_secs.append(secs)
-        t_rmse.append(rmse(read_rgb(mi, exr), ref, ref_var))
+        img = read_rgb(mi, exr)
+        t_rmse.append(rmse(img, ref, ref_var))
+        if k == 0:
+            panels = {"turbid": img}
     rows["turbid"] = {"spp": args.spp, "seconds": statistics.median(t_secs),
                       "paths_per_second": paths / statistics.median(t_secs), "rmse": statistics.median(t_rmse)}
 
@@ -142,6 +155,8 @@ def main():
             img = np.array(mi.render(scene, spp=args.spp, seed=k), dtype=np.float64)[..., :3]
             secs.append(time.perf_counter() - t0)
             errs.append(rmse(img, ref, ref_var))
+            if k == 0:
+                panels[variant] = img
         h, w = img.shape[:2]
         rows[f"mitsuba_{variant}"] = {"spp": args.spp, "seconds": statistics.median(secs),
                                       "paths_per_second": w * h * args.spp / statistics.median(secs),
@@ -160,7 +175,7 @@ def main():
                                  "paths_per_second": 256 * 192 * spp_eq / statistics.median(e_secs),
                                  "rmse": statistics.median(e_rmse)}
 
-    equal_error = mitsuba_to_error(mi, xml, args, ref, ref_var, rows["turbid"]["rmse"])
+    equal_error, mitsuba_long = mitsuba_to_error(mi, xml, args, ref, ref_var, rows["turbid"]["rmse"])
     equal_error["turbid_seconds"] = rows["turbid"]["seconds"]
     equal_error["speedup"] = equal_error["mitsuba_seconds"] / rows["turbid"]["seconds"]
     equal_error["speedup_lower_bound"] = equal_error["checkpoints"][-1]["seconds"] / rows["turbid"]["seconds"]
@@ -173,6 +188,11 @@ def main():
         "equal_time_rmse_ratio": rows["turbid_equal_time"]["rmse"] / ms["rmse"],
         "equal_error": equal_error,
     }
+    last = equal_error["checkpoints"][-1]
+    write_sheet(mi, args.out / "equal-error.png", [panels["turbid"], panels["llvm_ad_spectral"], mitsuba_long, ref])
+    lines_png = (f"equal-error.png, left to right: Turbid {args.spp} spp ({rows['turbid']['seconds']:.1f} s), "
+                 f"Mitsuba llvm_ad_spectral {args.spp} spp ({ms['seconds']:.1f} s), Mitsuba {last['spp']} spp "
+                 f"({last['seconds']:.0f} s), the reference (Turbid {args.ref_spp} spp)")
     (args.out / "bench.json").write_text(json.dumps(summary, indent=2) + "\n")
     lines = ["| renderer | spp | seconds (median) | Mpaths/s | RMSE vs reference |", "|---|---|---|---|---|"]
     for name, r in rows.items():
@@ -192,6 +212,7 @@ def main():
         lines.append(f"Measured bound: Mitsuba at {last['spp']} spp ({last['seconds']:.1f} s) still has "
                      f"{last['rmse'] / equal_error['rmse']:.1f}x Turbid's RMSE: Turbid at least "
                      f"{equal_error['speedup_lower_bound']:.0f}x faster at equal error")
+    lines.append(lines_png)
     (args.out / "bench.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
