@@ -78,6 +78,24 @@
 //! costs more variance than time it saves in lamp-lit water, and the scene files' default
 //! `rr_depth` is the default `max_depth`, 8 (measurements in [`crate::description`]).
 //!
+//! Splitting near lamps: the in-scattered glow of a point or spot light seen from a medium point
+//! at distance R is ∝ σ_s I / R, so a medium vertex near a lamp draws its next direction, and
+//! with it the glow that segment's NEE collects, from a distribution whose spread grows as σ_s / R.
+//! In turbid water such vertices are common (lamps sit beside the camera, where paths start) and
+//! their NEE was most of the noise: in the harbour preset 60 % of the squared size of all medium
+//! NEE contributions came from segments starting within 0.5 m of a lamp. A medium vertex at
+//! distance R of the nearest point or spot light therefore splits the NEE of its next segment
+//! (Arvo & Kirk 1990's splitting, as in pbrt's and Mitsuba's light-path splitting): it draws
+//! n = ⌊κ σ̄_s / R⌋ directions (κ = [`NEE_SPLIT_AREA`], σ̄_s the path's mean scattering
+//! coefficient, n ≤ [`MAX_NEE_SPLITS`]), traces a segment along each and adds each segment's NEE
+//! with weight 1/n; the path continues along the first, whose NEE also has weight 1/n, so the
+//! expectation is unchanged. n ∝ σ_s / R follows the standard deviation of the glow estimate, the
+//! rate that minimises variance × cost when each extra segment costs the same. Efficiency
+//! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, scenes as below): harbour
+//! preset 1.7× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal 1.05×, and
+//! `spot-seafloor.toml` and `bench-spot.toml` unchanged (σ_s ≈ 0.4/m there: n > 1 only within
+//! 0.2 m of a lamp).
+//!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
 //! the layers' identities I = D + B and D = J·t still hold.
@@ -111,6 +129,11 @@ pub const GLOW_LOBE_PROBABILITY: f32 = 0.5;
 /// Probability of sampling a point or spot light's glow lobe instead of the phase function at a
 /// medium vertex, when there is one.
 pub const MEDIUM_GLOW_PROBABILITY: f32 = 0.25;
+/// κ of the NEE splitting near lamps (module doc), m²: a medium vertex at distance R of the
+/// nearest point or spot light splits its next segment's NEE into ⌊κ σ̄_s / R⌋ segments.
+pub const NEE_SPLIT_AREA: f32 = 0.5;
+/// The most segments a medium vertex splits its NEE into.
+pub const MAX_NEE_SPLITS: u32 = 16;
 
 /// The lobe mixed with cosine sampling at a diffuse vertex in scattering water, about the
 /// direction toward one light.
@@ -408,6 +431,8 @@ pub struct Integrator<'s> {
     equiangular_uniform_fraction: f32,
     /// The glow lobe of point and spot lights at diffuse vertices.
     point_glow: PointGlowLobe,
+    /// The positions of the point and spot lights, which medium vertices near them split NEE toward.
+    split_lights: Vec<Vec3>,
 }
 
 /// How next-event estimation on a medium segment combines the distance-sampled point with an
@@ -463,6 +488,7 @@ impl<'s> Integrator<'s> {
             angle_density,
             equiangular_uniform_fraction: DEFAULT_UNIFORM_FRACTION,
             point_glow,
+            split_lights: scene.lights.iter().filter_map(Light::position).collect(),
         }
     }
 
@@ -497,6 +523,80 @@ impl<'s> Integrator<'s> {
         self.medium_glow_lights.clear();
         self.glow_sun = false;
         self
+    }
+
+    /// The same integrator without NEE splitting at medium vertices near lamps (module doc): the
+    /// same expectation, more variance in turbid water; for tests and benchmarks.
+    pub fn without_nee_splitting(mut self) -> Self {
+        self.split_lights.clear();
+        self
+    }
+
+    /// How many segments a medium vertex at `x` splits its next segment's NEE into: ⌊κ σ̄_s / R⌋
+    /// for R the distance to the nearest point or spot light, within [1, [`MAX_NEE_SPLITS`]].
+    #[inline]
+    fn nee_splits(&self, x: Vec3, ctx: &PathContext) -> u32 {
+        if self.split_lights.is_empty() {
+            return 1;
+        }
+        let r0 = NEE_SPLIT_AREA * 0.25 * ctx.coeffs.sigma_s.element_sum();
+        let r2 = self
+            .split_lights
+            .iter()
+            .map(|p| (*p - x).length_squared())
+            .fold(f32::INFINITY, f32::min);
+        if !(r2 < r0 * r0) {
+            return 1;
+        }
+        // r0 / R ≥ 1 here; the cast saturates (R = 0 gives u32::MAX before the clamp).
+        ((r0 / r2.sqrt()) as u32).clamp(1, MAX_NEE_SPLITS)
+    }
+
+    /// The first surface along a ray in the medium (or in a clear object) and the segment's end:
+    /// the hit's distance, else where the ray leaves the water (∞ in a clear object or unbounded water).
+    #[inline]
+    fn trace_segment(&self, origin: Vec3, dir: Vec3, ctx: &PathContext) -> (Option<SurfaceHit>, f32) {
+        let scene = self.scene;
+        let exit = if ctx.in_clear {
+            f32::INFINITY
+        } else {
+            scene.medium.exit_distance(origin, dir)
+        };
+        ctx.rays.set(ctx.rays.get() + 1);
+        let hit = scene.geometry.intersect(origin, dir, 0.0, exit);
+        (hit, hit.map_or(exit, |h| h.t))
+    }
+
+    /// A free-flight scattering point on a medium segment of length `t_seg`, if one falls on it:
+    /// the distance drawn from σ_t's hero-mixture density ([`sample_free_flight`]).
+    #[inline]
+    fn free_flight_point(&self, t_seg: f32, ctx: &mut PathContext) -> Option<ScatterPoint> {
+        let sigma_t = ctx.coeffs.sigma_t;
+        let t = sample_free_flight(sigma_t, ctx.sampler.next_f32(), ctx.sampler.next_f32());
+        (t < t_seg).then(|| {
+            let tr = ctx.coeffs.transmittance(t);
+            ScatterPoint {
+                t,
+                tr,
+                pdf: free_flight_pdf_from_transmittance(sigma_t, tr),
+            }
+        })
+    }
+
+    /// The NEE of one extra segment of a split medium vertex `x` (vertex number `depth`) along
+    /// `dir`, multiplied by `beta` (the path's throughput after scattering there, times 1/n).
+    fn split_segment_nee(
+        &self,
+        x: Vec3,
+        dir: Vec3,
+        beta: SampledSpectrum,
+        depth: u32,
+        ctx: &mut PathContext,
+    ) -> SampledSpectrum {
+        let (_, t_seg) = self.trace_segment(x, dir, ctx);
+        let scatter = self.free_flight_point(t_seg, ctx);
+        let density = DistanceDensity::FreeFlight(ctx.coeffs.sigma_t);
+        self.scatter_nee(x, dir, t_seg, density, scatter, beta, depth + 1, ctx)
     }
 
     /// The bounce distribution at a diffuse surface point `x`.
@@ -751,6 +851,8 @@ impl<'s> Integrator<'s> {
         // (the density of plain cosine or phase sampling), what the glow lobes took out of β in
         // anticipation of a light's glow, given back to Russian roulette below.
         let mut guide = 1.0f32;
+        // The weight of the next segment's NEE: 1/n after a vertex that split it n ways.
+        let mut nee_share = 1.0f32;
         loop {
             let last = depth >= s.max_depth;
             // Scatter at the vertex: NEE (surfaces; medium vertices had theirs in scatter_nee) and a new direction.
@@ -807,6 +909,17 @@ impl<'s> Integrator<'s> {
                     let Some(d) = self.sample_medium_direction(*x, *dir_in, ctx) else {
                         break;
                     };
+                    // Splitting near lamps (module doc): n − 1 more segments' NEE, each with 1/n.
+                    let splits = self.nee_splits(*x, ctx);
+                    if splits > 1 {
+                        nee_share = 1.0 / splits as f32;
+                        for _ in 1..splits {
+                            if let Some(e) = self.sample_medium_direction(*x, *dir_in, ctx) {
+                                let beta_e = beta * (e.value / e.pdf) * nee_share;
+                                l += self.split_segment_nee(*x, e.dir_out, beta_e, depth, ctx);
+                            }
+                        }
+                    }
                     beta *= d.value / d.pdf;
                     guide *= d.pdf / d.phase_pdf;
                     (*x, d.dir_out, d.pdf)
@@ -835,27 +948,12 @@ impl<'s> Integrator<'s> {
             ray_dir = dir;
             // Trace the next segment.
             let in_medium = !ctx.in_clear;
-            let exit = if in_medium {
-                scene.medium.exit_distance(origin, dir)
-            } else {
-                f32::INFINITY
-            };
-            ctx.rays.set(ctx.rays.get() + 1);
-            let hit = scene.geometry.intersect(origin, dir, 0.0, exit);
-            let t_seg = hit.map_or(exit, |h| h.t);
+            let (hit, t_seg) = self.trace_segment(origin, dir, ctx);
             if in_medium && ctx.coeffs.scatters() {
-                let sigma_t = ctx.coeffs.sigma_t;
-                let t = sample_free_flight(sigma_t, ctx.sampler.next_f32(), ctx.sampler.next_f32());
-                let scatter = (t < t_seg).then(|| {
-                    let tr = ctx.coeffs.transmittance(t);
-                    ScatterPoint {
-                        t,
-                        tr,
-                        pdf: free_flight_pdf_from_transmittance(sigma_t, tr),
-                    }
-                });
-                let density = DistanceDensity::FreeFlight(sigma_t);
-                l += self.scatter_nee(origin, dir, t_seg, density, scatter, beta, depth + 1, ctx);
+                let scatter = self.free_flight_point(t_seg, ctx);
+                let density = DistanceDensity::FreeFlight(ctx.coeffs.sigma_t);
+                l += self.scatter_nee(origin, dir, t_seg, density, scatter, beta * nee_share, depth + 1, ctx);
+                nee_share = 1.0;
                 if let Some(sp) = scatter {
                     beta *= sp.tr * ctx.coeffs.sigma_s / sp.pdf;
                     v = Vertex::Medium {

@@ -5,9 +5,9 @@
 //!
 //! Single scattering is compared with an f64 quadrature of its definition (also with a
 //! forward-peaked Fournier–Forand phase function on a ray heading at the lamp); multiple scattering
-//! over a diffuse floor with the previous estimator (both strategies on the whole segment); and
-//! Russian roulette after glow-lobe sampling against no roulette (mean and variance). Fixed
-//! seeds; agreement within 4 standard errors.
+//! over a diffuse floor with the previous estimator (both strategies on the whole segment);
+//! Russian roulette after glow-lobe sampling against no roulette, and NEE splitting near a lamp
+//! against no splitting (mean and variance). Fixed seeds; agreement within 4 standard errors.
 
 use std::cell::Cell;
 
@@ -350,6 +350,74 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
     assert!(
         (rays_with.get() as f64) < 0.9 * rays_without.get() as f64,
         "roulette ended no paths: {} rays with, {} without",
+        rays_with.get(),
+        rays_without.get()
+    );
+}
+
+/// NEE splitting at medium vertices near a lamp: same mean as without it, less variance.
+///
+/// Harbour-like water (σ_s = 3.1/m, σ_a = 0.35/m, HG g = 0.9) around a spot 0.3 m beside the
+/// camera: most of the camera ray's radiance is multiple scattering, and vertices within
+/// κ σ_s = 1.55 m of the lamp split the NEE of their next segment into ⌊1.55 m / R⌋ (at most 16).
+/// 10⁵ paths with and without splitting on the same sampler seeds must have the same mean (the
+/// mean of the per-path differences within 4 of its standard errors; it is 1.5 of them), the
+/// variance must fall by at least a third (it falls to 0.39×, at 2.7× the rays), and splitting
+/// must trace more rays. Without the 1/n weight on the continuing segment's NEE the mean is 39
+/// standard errors off.
+#[test]
+fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
+    let mut scene = spot_scene(
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(-0.1, 0.0, 1.0),
+        40.0,
+        40.0,
+        Some(-1.0),
+    );
+    scene.medium.sigma_a = Spectrum::constant(0.35);
+    scene.medium.sigma_s = Spectrum::constant(3.1);
+    scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
+    let settings = IntegratorSettings {
+        max_depth: 6,
+        rr_depth: 100,
+        equiangular: true,
+    };
+    let with = Integrator::new(&scene, settings);
+    let without = Integrator::new(&scene, settings).without_nee_splitting();
+    let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
+    let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
+    let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
+        let mut sampler = Sampler::new(78, i, 0);
+        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+        let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
+        (s.direct + s.backscatter).x as f64
+    };
+    let n = 100_000u64;
+    let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
+    for i in 0..n {
+        let v0 = sample(&without, i, &rays_without);
+        let v1 = sample(&with, i, &rays_with);
+        (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
+        (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
+    }
+    let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
+    let (v0, v1) = (var(s0, s00), var(s1, s11));
+    let mean_difference = sd / n as f64;
+    let se_difference = (var(sd, sdd) / n as f64).sqrt();
+    assert!(
+        mean_difference.abs() < 4.0 * se_difference,
+        "mean {} with splitting vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
+        s1 / n as f64,
+        s0 / n as f64
+    );
+    assert!(
+        v1 < 0.67 * v0,
+        "variance {v1:.4e} with splitting vs {v0:.4e} without ({:.2}x)",
+        v1 / v0
+    );
+    assert!(
+        rays_with.get() > rays_without.get(),
+        "no vertex split: {} rays with splitting, {} without",
         rays_with.get(),
         rays_without.get()
     );
