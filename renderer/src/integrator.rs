@@ -82,19 +82,22 @@
 //! at distance R is ∝ σ_s I / R, so a medium vertex near a lamp draws its next direction, and
 //! with it the glow that segment's NEE collects, from a distribution whose spread grows as σ_s / R.
 //! In turbid water such vertices are common (lamps sit beside the camera, where paths start) and
-//! their NEE was most of the noise: in the harbour preset 60 % of the squared size of all medium
-//! NEE contributions came from segments starting within 0.5 m of a lamp. A medium vertex at
+//! their NEE was most of the noise: in the harbour preset 90 % of the squared size of all NEE
+//! contributions came from segments starting within 0.5 m of a lamp (a census of one 32-spp
+//! render, 128 × 96, by temporary instrumentation). A medium vertex at
 //! distance R of the nearest point or spot light therefore splits the NEE of its next segment
-//! (Arvo & Kirk 1990's splitting, as in pbrt's and Mitsuba's light-path splitting): it draws
+//! (splitting, the counterpart of Russian roulette in Arvo & Kirk 1990): it draws
 //! n = ⌊κ σ̄_s / R⌋ directions (κ = [`NEE_SPLIT_AREA`], σ̄_s the path's mean scattering
 //! coefficient, n ≤ [`MAX_NEE_SPLITS`]), traces a segment along each and adds each segment's NEE
 //! with weight 1/n; the path continues along the first, whose NEE also has weight 1/n, so the
-//! expectation is unchanged. n ∝ σ_s / R follows the standard deviation of the glow estimate, the
-//! rate that minimises variance × cost when each extra segment costs the same. Efficiency
-//! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, scenes as below): harbour
-//! preset 1.7× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal 1.05×, and
-//! `spot-seafloor.toml` and `bench-spot.toml` unchanged (σ_s ≈ 0.4/m there: n > 1 only within
-//! 0.2 m of a lamp).
+//! expectation is unchanged. n ∝ σ_s / R follows the size of the glow estimate (the optimal
+//! splitting factor grows as the standard deviation of what is split, at a fixed cost per
+//! split); κ was chosen from 0.5 and 0.75 m² and fixed radii of 0.5–3 m by the efficiency
+//! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, the scenes of the paragraph
+//! above): harbour preset 1.7× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal 1.05×,
+//! and `spot-seafloor.toml` and `bench-spot.toml` unchanged (σ̄_s ≈ 0.4/m there: n > 1 only
+//! within 0.11 m of a lamp). A fixed radius of 1.5 m did as well in the harbour but cost the
+//! default scene 1.3×.
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
