@@ -16,7 +16,7 @@
 //! 5. **Bundle** over fx, fy, cx, cy, the Brown–Conrady coefficients and all poses
 //!    ([`crate::bundle::refine`]), with standard errors.
 //!
-//! Pixel coordinates are Turbid's (see [`crate::view`]).
+//! Pixel coordinates are Turbid's (the top-left corner of the image is (0, 0), pixel centres at half-integers).
 
 use glam::{DMat3, DVec2, DVec3};
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen};

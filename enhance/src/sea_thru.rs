@@ -144,7 +144,8 @@ fn fit_dark<const P: usize>(
 /// (z, value) of one channel; returns (B^∞, β^B, J′, β^D′). See the module doc, step 1: the
 /// backscatter term is kept at or below every dark pixel, and of the three explanations of the
 /// dark pixels (backscatter alone, J′ = 0; residual direct signal alone, B^∞ = 0; both) the
-/// first that fits within [`SIMPLER_FIT_TOLERANCE`] of the two-term fit is taken.
+/// first whose rms misfit is at most 1.25 times the two-term fit's plus 5 % of the dark pixels'
+/// mean is taken.
 pub fn fit_backscatter(points: &[(f64, f64)]) -> [f64; 4] {
     let vmax = points.iter().map(|p| p.1).fold(0.0, f64::max).clamp(0.01, 1.0);
     let (bbs, bds) = ([0.1, 0.5, 1.0, 2.5], [0.1, 1.0, 3.0]);

@@ -145,7 +145,7 @@ mod sequence {
         files: Vec<String>,
         flat_files: Vec<String>,
         pose: PoseRecord,
-        /// Plane z = plane_z (world x, y, 1) → pixel (Turbid's convention), row-major, H[2][2] = 1.
+        /// Plane z = plane_z (world x, y, 1) → pixel (Turbid's convention), row-major, H₂₂ = 1.
         plane_to_image: [[f64; 3]; 3],
         /// Frame 0's pixels → this frame's pixels for points of the plane, row-major.
         from_frame0: [[f64; 3]; 3],

@@ -12,10 +12,10 @@
 //!   exact forward projection through the housing, and plane-induced homographies of sequences.
 //! - [`chart`]: the ColorChecker's patches in each frame (pixel quads and reference colours).
 //! - [`manifest`]: the manifest, its checksums and its atomic update.
-//! - [`generate`]: the generator: shards, resume after a crash, progress.
+//! - [`generate`](mod@generate): the generator: shards, resume after a crash, progress.
 //! - [`scheduler`]: the shard a Slurm array task or a Kubernetes Indexed Job pod was given, from
 //!   its environment.
-//! - [`merge`]: the shards' manifests merged into one, every checksum verified, missing and
+//! - [`merge`](mod@merge): the shards' manifests merged into one, every checksum verified, missing and
 //!   duplicated frames reported.
 //! - [`plan`]: the shard list and a core-hour estimate from a short calibration render.
 

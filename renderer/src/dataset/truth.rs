@@ -113,7 +113,7 @@ pub fn board_corners(t: &TargetSection, camera: &Camera, pose: &Pose) -> Vec<Cor
     out
 }
 
-/// The homography (row-major 3×3, H[2][2] = 1) that maps pixels of camera `a` to pixels of
+/// The homography (row-major 3×3, H₂₂ = 1) that maps pixels of camera `a` to pixels of
 /// camera `b` for points on the plane z = `plane_z`; `None` if a camera has a housing or lens
 /// distortion (no homography exists then) or the plane is not seen.
 pub fn plane_homography(a: (&Camera, &Pose), b: (&Camera, &Pose), plane_z: f64) -> Option<[[f64; 3]; 3]> {
