@@ -95,8 +95,8 @@
 //! split); κ was chosen from 0.5 and 0.75 m² and fixed radii of 0.5–3 m by the efficiency
 //! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, the scenes of the paragraph
 //! above): harbour preset 1.7× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal 1.05×,
-//! and `spot-seafloor.toml` and `bench-spot.toml` unchanged (σ̄_s ≈ 0.4/m there: n > 1 only
-//! within 0.11 m of a lamp). A fixed radius of 1.5 m did as well in the harbour but cost the
+//! and `spot-seafloor.toml` and `bench-spot.toml` equally efficient as before (σ̄_s ≈ 0.44 and
+//! 0.36/m there: n > 1 only within 0.11 and 0.09 m of a lamp, so few pixels change). A fixed radius of 1.5 m did as well in the harbour but cost the
 //! default scene 1.3×.
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
@@ -434,7 +434,8 @@ pub struct Integrator<'s> {
     equiangular_uniform_fraction: f32,
     /// The glow lobe of point and spot lights at diffuse vertices.
     point_glow: PointGlowLobe,
-    /// The positions of the point and spot lights, which medium vertices near them split NEE toward.
+    /// The positions of the point and spot lights: medium vertices near one split their next
+    /// segment's NEE ([`Self::nee_splits`]).
     split_lights: Vec<Vec3>,
 }
 
@@ -551,7 +552,7 @@ impl<'s> Integrator<'s> {
         if !(r2 < r0 * r0) {
             return 1;
         }
-        // r0 / R ≥ 1 here; the cast saturates (R = 0 gives u32::MAX before the clamp).
+        // r0 / R > 1 here; the cast saturates (R = 0 gives u32::MAX before the clamp).
         ((r0 / r2.sqrt()) as u32).clamp(1, MAX_NEE_SPLITS)
     }
 
@@ -746,10 +747,7 @@ impl<'s> Integrator<'s> {
             light_spectra,
             specular_chain: true,
         };
-        let exit = scene.medium.exit_distance(origin, dir);
-        rays.set(rays.get() + 1);
-        let hit = scene.geometry.intersect(origin, dir, 0.0, exit);
-        let t_seg = hit.map_or(exit, |h| h.t);
+        let (hit, t_seg) = self.trace_segment(origin, dir, &ctx);
         let transmittance = coeffs.transmittance(t_seg);
         let mut out = CameraSample {
             transmittance,
@@ -769,11 +767,11 @@ impl<'s> Integrator<'s> {
                 normal: h.ns,
                 albedo,
             });
-        } else if exit.is_finite()
+        } else if t_seg.is_finite()
             && let Some(ss) = &scene.sun_sky
         {
             // The water surface is the first surface: J is the radiance leaving it toward the camera.
-            let p = origin + exit * dir;
+            let p = origin + t_seg * dir;
             let ev = ss.from_below(p, dir, &ctx.wl, true, ctx.sampler.next_f32());
             let mut clean = ev.emitted;
             if let Some(r) = ev.reflected {
@@ -949,8 +947,10 @@ impl<'s> Integrator<'s> {
                 beta /= q;
             }
             ray_dir = dir;
-            // Trace the next segment.
+            // Trace the next segment. A split vertex is a medium vertex, so the segment after it
+            // is in scattering water and its NEE below takes (and resets) `nee_share`.
             let in_medium = !ctx.in_clear;
+            debug_assert!(nee_share == 1.0 || (in_medium && ctx.coeffs.scatters()));
             let (hit, t_seg) = self.trace_segment(origin, dir, ctx);
             if in_medium && ctx.coeffs.scatters() {
                 let scatter = self.free_flight_point(t_seg, ctx);

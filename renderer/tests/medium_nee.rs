@@ -355,16 +355,19 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
     );
 }
 
-/// NEE splitting at medium vertices near a lamp: same mean as without it, less variance.
+/// NEE splitting at medium vertices near a lamp: same mean as without it, less variance, with
+/// Russian roulette off and on.
 ///
 /// Harbour-like water (σ_s = 3.1/m, σ_a = 0.35/m, HG g = 0.9) around a spot 0.3 m beside the
-/// camera: most of the camera ray's radiance is multiple scattering, and vertices within
-/// κ σ_s = 1.55 m of the lamp split the NEE of their next segment into ⌊1.55 m / R⌋ (at most 16).
-/// 10⁵ paths with and without splitting on the same sampler seeds must have the same mean (the
-/// mean of the per-path differences within 4 of its standard errors; it is 1.5 of them), the
-/// variance must fall by at least a third (it falls to 0.39×, at 2.7× the rays), and splitting
-/// must trace more rays. Without the 1/n weight on the continuing segment's NEE the mean is 39
-/// standard errors off.
+/// camera: most of the camera ray's radiance is multiple scattering, and a vertex at distance
+/// R < 0.775 m of the lamp splits the NEE of its next segment into ⌊1.55 m / R⌋ ≥ 2 (at most 16).
+/// For each roulette setting (none; from vertex 2), 10⁵ paths with and without splitting on the
+/// same sampler seeds must have the same mean (the mean of the per-path differences within 4 of
+/// its standard errors; 1.5 of them without roulette, 1.7 with), the variance must fall by at
+/// least a third (to 0.39× and 0.38×), and splitting must trace more rays (2.7× and 2.8×;
+/// so per ray it is no gain in this scene, whose rays are cheap: the gain in time is measured on
+/// the harbour preset, in the integrator's module doc). Without the 1/n weight on the continuing
+/// segment's NEE the mean is 39 standard errors off.
 #[test]
 fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
     let mut scene = spot_scene(
@@ -377,48 +380,50 @@ fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
     scene.medium.sigma_a = Spectrum::constant(0.35);
     scene.medium.sigma_s = Spectrum::constant(3.1);
     scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
-    let settings = IntegratorSettings {
-        max_depth: 6,
-        rr_depth: 100,
-        equiangular: true,
-    };
-    let with = Integrator::new(&scene, settings);
-    let without = Integrator::new(&scene, settings).without_nee_splitting();
-    let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
-    let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
-    let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
-        let mut sampler = Sampler::new(78, i, 0);
-        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
-        let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
-        (s.direct + s.backscatter).x as f64
-    };
-    let n = 100_000u64;
-    let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
-    for i in 0..n {
-        let v0 = sample(&without, i, &rays_without);
-        let v1 = sample(&with, i, &rays_with);
-        (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
-        (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
+    for rr_depth in [100, 2] {
+        let settings = IntegratorSettings {
+            max_depth: 6,
+            rr_depth,
+            equiangular: true,
+        };
+        let with = Integrator::new(&scene, settings);
+        let without = Integrator::new(&scene, settings).without_nee_splitting();
+        let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
+        let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
+        let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
+            let mut sampler = Sampler::new(78, i, 0);
+            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+            let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
+            (s.direct + s.backscatter).x as f64
+        };
+        let n = 100_000u64;
+        let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
+        for i in 0..n {
+            let v0 = sample(&without, i, &rays_without);
+            let v1 = sample(&with, i, &rays_with);
+            (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
+            (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
+        }
+        let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
+        let (v0, v1) = (var(s0, s00), var(s1, s11));
+        let mean_difference = sd / n as f64;
+        let se_difference = (var(sd, sdd) / n as f64).sqrt();
+        assert!(
+            mean_difference.abs() < 4.0 * se_difference,
+            "rr_depth {rr_depth}: mean {} with splitting vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
+            s1 / n as f64,
+            s0 / n as f64
+        );
+        assert!(
+            v1 < 0.67 * v0,
+            "rr_depth {rr_depth}: variance {v1:.4e} with splitting vs {v0:.4e} without ({:.2}x)",
+            v1 / v0
+        );
+        assert!(
+            rays_with.get() > rays_without.get(),
+            "rr_depth {rr_depth}: no vertex split: {} rays with splitting, {} without",
+            rays_with.get(),
+            rays_without.get()
+        );
     }
-    let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
-    let (v0, v1) = (var(s0, s00), var(s1, s11));
-    let mean_difference = sd / n as f64;
-    let se_difference = (var(sd, sdd) / n as f64).sqrt();
-    assert!(
-        mean_difference.abs() < 4.0 * se_difference,
-        "mean {} with splitting vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
-        s1 / n as f64,
-        s0 / n as f64
-    );
-    assert!(
-        v1 < 0.67 * v0,
-        "variance {v1:.4e} with splitting vs {v0:.4e} without ({:.2}x)",
-        v1 / v0
-    );
-    assert!(
-        rays_with.get() > rays_without.get(),
-        "no vertex split: {} rays with splitting, {} without",
-        rays_with.get(),
-        rays_without.get()
-    );
 }

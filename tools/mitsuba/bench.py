@@ -56,6 +56,20 @@ def rmse(img, ref, ref_var):
     return float(np.sqrt(max(np.mean((img - ref) ** 2) - ref_var, 0.0)))
 
 
+def region_difference(img, ref, n=4):
+    """Max over an n x n grid of regions of |mean(img) - mean(ref)| / mean(ref) (luminance-like
+    mean of R, G, B), the cross-validation tests' measure of agreement."""
+    h, w = ref.shape[:2]
+    worst = 0.0
+    for i in range(n):
+        for j in range(n):
+            sl = (slice(i * h // n, (i + 1) * h // n), slice(j * w // n, (j + 1) * w // n))
+            m_ref = float(ref[sl].mean())
+            if m_ref > 0.0:
+                worst = max(worst, abs(float(img[sl].mean()) - m_ref) / m_ref)
+    return worst
+
+
 def write_sheet(mi, path, images):
     """The linear-RGB images side by side as one sRGB PNG, all at one exposure: the last image's
     99.5th percentile maps to white."""
@@ -87,7 +101,9 @@ def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
         if checkpoints[-1]["rmse"] <= target or next_check > args.max_error_spp:
             break
     last = checkpoints[-1]
-    if last["rmse"] <= target and len(checkpoints) > 1:
+    if target <= 0.0:
+        raise SystemExit("Turbid's RMSE is 0 (its noise equals the reference's): no error to match")
+    if last["rmse"] <= target and len(checkpoints) > 1 and checkpoints[-2]["rmse"] > target:
         prev = checkpoints[-2]
         # log RMSE linear in log spp between the bracketing checkpoints.
         f = np.log(prev["rmse"] / target) / np.log(prev["rmse"] / last["rmse"])
@@ -178,7 +194,11 @@ def main():
     equal_error, mitsuba_long = mitsuba_to_error(mi, xml, args, ref, ref_var, rows["turbid"]["rmse"])
     equal_error["turbid_seconds"] = rows["turbid"]["seconds"]
     equal_error["speedup"] = equal_error["mitsuba_seconds"] / rows["turbid"]["seconds"]
-    equal_error["speedup_lower_bound"] = equal_error["checkpoints"][-1]["seconds"] / rows["turbid"]["seconds"]
+    # A bound only when Mitsuba never reached the error (else the interpolated speed-up is the figure).
+    equal_error["speedup_lower_bound"] = (equal_error["checkpoints"][-1]["seconds"] / rows["turbid"]["seconds"]
+                                          if equal_error["extrapolated"] else None)
+    # Whether Mitsuba's long render converges to the reference at all: the 4x4 regions' means.
+    equal_error["region_mean_relative_difference"] = region_difference(mitsuba_long, ref)
 
     ms = rows["mitsuba_llvm_ad_spectral"]
     summary = {
@@ -207,6 +227,8 @@ def main():
     lines.append(f"Equal error ({equal_error['rmse']:.5f}): Mitsuba needs {equal_error['mitsuba_spp']:.0f} spp, "
                  f"{equal_error['mitsuba_seconds']:.1f} s ({how}); Turbid {args.spp} spp, "
                  f"{equal_error['turbid_seconds']:.2f} s: Turbid {equal_error['speedup']:.0f}x faster at equal error")
+    lines.append(f"Mitsuba's last checkpoint against the reference: 4x4 region means within "
+                 f"{100 * equal_error['region_mean_relative_difference']:.1f} %")
     if equal_error["extrapolated"]:
         last = equal_error["checkpoints"][-1]
         lines.append(f"Measured bound: Mitsuba at {last['spp']} spp ({last['seconds']:.1f} s) still has "
