@@ -85,13 +85,15 @@ def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
     mi.set_variant("llvm_ad_spectral")
     scene = mi.load_file(str(xml), spp=args.spp)
     mi.render(scene, spp=1, seed=999)  # compile the kernels
-    acc, secs, passes, checkpoints = None, 0.0, 0, []
+    acc, secs, passes, checkpoints, halves = None, 0.0, 0, [], [None, None]
     next_check = args.spp
     while True:
         t0 = time.perf_counter()
         img = np.array(mi.render(scene, spp=args.spp, seed=5000 + passes), dtype=np.float64)[..., :3]
         secs += time.perf_counter() - t0
         acc = img if acc is None else acc + img
+        # Even and odd passes apart too: their difference is Mitsuba's own noise.
+        halves[passes % 2] = img if halves[passes % 2] is None else halves[passes % 2] + img
         passes += 1
         spp = passes * args.spp
         if spp < next_check:
@@ -114,7 +116,10 @@ def mitsuba_to_error(mi, xml, args, ref, ref_var, target):
     else:
         spp, extrapolated = last["spp"] * (last["rmse"] / target) ** 2, True
     return {"rmse": target, "mitsuba_spp": spp, "mitsuba_seconds": last["seconds"] * spp / last["spp"],
-            "extrapolated": extrapolated, "checkpoints": checkpoints}, acc / passes
+            "extrapolated": extrapolated, "checkpoints": checkpoints,
+            # Region means of one half against the other: how far Mitsuba's noise alone moves them.
+            "half_region_mean_relative_difference": region_difference(halves[0], halves[1]) if passes > 1 else None,
+            }, acc / passes
 
 
 def main():
@@ -197,7 +202,8 @@ def main():
     # A bound only when Mitsuba never reached the error (else the interpolated speed-up is the figure).
     equal_error["speedup_lower_bound"] = (equal_error["checkpoints"][-1]["seconds"] / rows["turbid"]["seconds"]
                                           if equal_error["extrapolated"] else None)
-    # Whether Mitsuba's long render converges to the reference at all: the 4x4 regions' means.
+    # Whether Mitsuba's long render converges to the reference: the 4x4 regions' means, next to
+    # how far its own noise moves them (its even passes against its odd ones).
     equal_error["region_mean_relative_difference"] = region_difference(mitsuba_long, ref)
 
     ms = rows["mitsuba_llvm_ad_spectral"]
@@ -227,8 +233,10 @@ def main():
     lines.append(f"Equal error ({equal_error['rmse']:.5f}): Mitsuba needs {equal_error['mitsuba_spp']:.0f} spp, "
                  f"{equal_error['mitsuba_seconds']:.1f} s ({how}); Turbid {args.spp} spp, "
                  f"{equal_error['turbid_seconds']:.2f} s: Turbid {equal_error['speedup']:.0f}x faster at equal error")
+    half = equal_error["half_region_mean_relative_difference"]
     lines.append(f"Mitsuba's last checkpoint against the reference: 4x4 region means within "
-                 f"{100 * equal_error['region_mean_relative_difference']:.1f} %")
+                 f"{100 * equal_error['region_mean_relative_difference']:.1f} %"
+                 + (f" (its two halves against each other: {100 * half:.1f} %)" if half is not None else ""))
     if equal_error["extrapolated"]:
         last = equal_error["checkpoints"][-1]
         lines.append(f"Measured bound: Mitsuba at {last['spp']} spp ({last['seconds']:.1f} s) still has "
