@@ -280,6 +280,59 @@ fn phase_weighted_equiangular_sampling_matches_quadrature_in_forward_peaked_wate
     );
 }
 
+/// A hard-edged 40° spot 0.3 m beside the camera, aimed past its axis, in grey forward-scattering
+/// water (HG g = 0.9) of absorption `sigma_a` and scattering `sigma_s`, with the floor at z = −1.
+fn lamp_beside_camera(sigma_a: f32, sigma_s: f32) -> Scene {
+    let mut scene = spot_scene(
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(-0.1, 0.0, 1.0),
+        40.0,
+        40.0,
+        Some(-1.0),
+    );
+    scene.medium.sigma_a = Spectrum::constant(sigma_a);
+    scene.medium.sigma_s = Spectrum::constant(sigma_s);
+    scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
+    scene
+}
+
+/// Two estimators of the camera ray's radiance (R of `direct + backscatter`, camera at the origin
+/// looking along `dir`) on the same 10⁵ sampler seeds (`seed`, path i): the means, variances and
+/// ray counts of each, and the mean and standard error of the per-path differences (b − a).
+struct Paired {
+    mean: [f64; 2],
+    variance: [f64; 2],
+    rays: [u64; 2],
+    mean_difference: f64,
+    se_difference: f64,
+}
+
+fn paired(a: &Integrator, b: &Integrator, dir: Vec3, seed: u64) -> Paired {
+    let rays = [Cell::new(0), Cell::new(0)];
+    let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
+        let mut sampler = Sampler::new(seed, i, 0);
+        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+        let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
+        (s.direct + s.backscatter).x as f64
+    };
+    let n = 100_000u64;
+    let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
+    for i in 0..n {
+        let v0 = sample(a, i, &rays[0]);
+        let v1 = sample(b, i, &rays[1]);
+        (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
+        (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
+    }
+    let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
+    Paired {
+        mean: [s0 / n as f64, s1 / n as f64],
+        variance: [var(s0, s00), var(s1, s11)],
+        rays: [rays[0].get(), rays[1].get()],
+        mean_difference: sd / n as f64,
+        se_difference: (var(sd, sdd) / n as f64).sqrt(),
+    }
+}
+
 /// Russian roulette after glow-lobe sampling: same mean as no roulette, and little more variance.
 ///
 /// A spot beside the camera shines into forward-scattering water of albedo 0.92 (HG g = 0.9)
@@ -295,16 +348,7 @@ fn phase_weighted_equiangular_sampling_matches_quadrature_in_forward_peaked_wate
 /// must still end paths (fewer than 90 % of the rays traced without it).
 #[test]
 fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
-    let mut scene = spot_scene(
-        Vec3::new(0.3, 0.0, 0.0),
-        Vec3::new(-0.1, 0.0, 1.0),
-        40.0,
-        40.0,
-        Some(-1.0),
-    );
-    scene.medium.sigma_a = Spectrum::constant(0.1);
-    scene.medium.sigma_s = Spectrum::constant(1.15);
-    scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
+    let scene = lamp_beside_camera(0.1, 1.15);
     let integrator = |rr_depth: u32| {
         Integrator::new(
             &scene,
@@ -316,31 +360,12 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
         )
     };
     let (without, with) = (integrator(100), integrator(1));
-    let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
-    let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
-    let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
-        let mut sampler = Sampler::new(77, i, 0);
-        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
-        let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
-        (s.direct + s.backscatter).x as f64
-    };
-    let n = 100_000u64;
-    let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
-    for i in 0..n {
-        let v0 = sample(&without, i, &rays_without);
-        let v1 = sample(&with, i, &rays_with);
-        (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
-        (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
-    }
-    let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
-    let (v0, v1) = (var(s0, s00), var(s1, s11));
-    let mean_difference = sd / n as f64;
-    let se_difference = (var(sd, sdd) / n as f64).sqrt();
+    let p = paired(&without, &with, Vec3::new(0.05, 0.0, 1.0).normalize(), 77);
+    let ([m0, m1], [v0, v1], [rays_without, rays_with]) = (p.mean, p.variance, p.rays);
+    let (d, se) = (p.mean_difference, p.se_difference);
     assert!(
-        mean_difference.abs() < 4.0 * se_difference,
-        "mean {} with roulette vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
-        s1 / n as f64,
-        s0 / n as f64
+        d.abs() < 4.0 * se,
+        "mean {m1} with roulette vs {m0} without: difference {d:.3e} ± {se:.3e}"
     );
     assert!(
         v1 < 1.4 * v0,
@@ -348,10 +373,8 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
         v1 / v0
     );
     assert!(
-        (rays_with.get() as f64) < 0.9 * rays_without.get() as f64,
-        "roulette ended no paths: {} rays with, {} without",
-        rays_with.get(),
-        rays_without.get()
+        (rays_with as f64) < 0.9 * rays_without as f64,
+        "roulette ended no paths: {rays_with} rays with, {rays_without} without"
     );
 }
 
@@ -370,16 +393,7 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
 /// segment's NEE the mean is 39 standard errors off.
 #[test]
 fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
-    let mut scene = spot_scene(
-        Vec3::new(0.3, 0.0, 0.0),
-        Vec3::new(-0.1, 0.0, 1.0),
-        40.0,
-        40.0,
-        Some(-1.0),
-    );
-    scene.medium.sigma_a = Spectrum::constant(0.35);
-    scene.medium.sigma_s = Spectrum::constant(3.1);
-    scene.medium.phase = PhaseFunction::HenyeyGreenstein { g: 0.9 };
+    let scene = lamp_beside_camera(0.35, 3.1);
     for rr_depth in [100, 2] {
         let settings = IntegratorSettings {
             max_depth: 6,
@@ -388,31 +402,12 @@ fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
         };
         let with = Integrator::new(&scene, settings);
         let without = Integrator::new(&scene, settings).without_nee_splitting();
-        let dir = Vec3::new(0.05, 0.0, 1.0).normalize();
-        let (rays_without, rays_with) = (Cell::new(0), Cell::new(0));
-        let sample = |integrator: &Integrator, i: u64, rays: &Cell<u64>| {
-            let mut sampler = Sampler::new(78, i, 0);
-            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
-            let s = integrator.camera_sample(Vec3::ZERO, dir, wl, &mut sampler, rays);
-            (s.direct + s.backscatter).x as f64
-        };
-        let n = 100_000u64;
-        let [mut s0, mut s00, mut s1, mut s11, mut sd, mut sdd] = [0.0f64; 6];
-        for i in 0..n {
-            let v0 = sample(&without, i, &rays_without);
-            let v1 = sample(&with, i, &rays_with);
-            (s0, s00, s1, s11) = (s0 + v0, s00 + v0 * v0, s1 + v1, s11 + v1 * v1);
-            (sd, sdd) = (sd + (v1 - v0), sdd + (v1 - v0) * (v1 - v0));
-        }
-        let var = |s: f64, ss: f64| (ss - s * s / n as f64) / (n - 1) as f64;
-        let (v0, v1) = (var(s0, s00), var(s1, s11));
-        let mean_difference = sd / n as f64;
-        let se_difference = (var(sd, sdd) / n as f64).sqrt();
+        let p = paired(&without, &with, Vec3::new(0.05, 0.0, 1.0).normalize(), 78);
+        let ([m0, m1], [v0, v1], [rays_without, rays_with]) = (p.mean, p.variance, p.rays);
+        let (d, se) = (p.mean_difference, p.se_difference);
         assert!(
-            mean_difference.abs() < 4.0 * se_difference,
-            "rr_depth {rr_depth}: mean {} with splitting vs {} without: difference {mean_difference:.3e} ± {se_difference:.3e}",
-            s1 / n as f64,
-            s0 / n as f64
+            d.abs() < 4.0 * se,
+            "rr_depth {rr_depth}: mean {m1} with splitting vs {m0} without: difference {d:.3e} ± {se:.3e}"
         );
         assert!(
             v1 < 0.67 * v0,
@@ -420,10 +415,8 @@ fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
             v1 / v0
         );
         assert!(
-            rays_with.get() > rays_without.get(),
-            "rr_depth {rr_depth}: no vertex split: {} rays with splitting, {} without",
-            rays_with.get(),
-            rays_without.get()
+            rays_with > rays_without,
+            "rr_depth {rr_depth}: no vertex split: {rays_with} rays with splitting, {rays_without} without"
         );
     }
 }
