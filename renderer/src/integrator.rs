@@ -94,9 +94,10 @@
 //! splitting factor grows as the standard deviation of what is split, at a fixed cost per
 //! split); κ was chosen from 0.5 and 0.75 m² and fixed radii of 0.5–3 m by the efficiency
 //! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, the scenes of the paragraph
-//! above): harbour preset 1.7× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal 1.05×,
-//! and `spot-seafloor.toml` and `bench-spot.toml` equally efficient as before (σ̄_s ≈ 0.44 and
-//! 0.36/m there: n > 1 only within 0.11 and 0.09 m of a lamp, so few pixels change). A fixed radius of 1.5 m did as well in the harbour but cost the
+//! above): harbour preset 1.7–1.8× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal
+//! 1.05–1.15× (two runs), and `spot-seafloor.toml` and `bench-spot.toml` 0.97–0.98×: σ̄_s ≈ 0.44
+//! and 0.36/m there, so n > 1 only within 0.11 and 0.09 m of a lamp, the RMSE is the same and the
+//! few split segments cost 2.2 % and 3.4 % more instructions a path (callgrind, `render_pixel`). A fixed radius of 1.5 m did as well in the harbour but cost the
 //! default scene 1.3×.
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
