@@ -97,8 +97,8 @@
 //! above): harbour preset 1.7–1.8× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal
 //! 1.05–1.15× (two runs), and `spot-seafloor.toml` and `bench-spot.toml` 0.97–0.98×: σ̄_s ≈ 0.44
 //! and 0.36/m there, so n > 1 only within 0.11 and 0.09 m of a lamp, the RMSE is the same and the
-//! few split segments cost 2.2 % and 3.4 % more instructions a path (callgrind, `render_pixel`). A fixed radius of 1.5 m did as well in the harbour but cost the
-//! default scene 1.3×.
+//! few split segments cost 2.2 % and 3.4 % more instructions a path (callgrind, `render_pixel`).
+//! A fixed radius of 1.5 m did as well in the harbour but cost the default scene 1.3×.
 //!
 //! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
 //! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
