@@ -8,6 +8,8 @@
 //!   `report.md` and `report.html` ([`report`]).
 //! - [`regress::compare`] of two runs' [`results::BenchResults::scores`] under
 //!   [`regress::Tolerances`]: the regression gate.
+//! - [`quality::run_quality`]: the renderer's time to quality (two-seed noise per layer, T(2 %))
+//!   for this build and a baseline binary.
 //! - [`Metric`]: the registry the harness and the regression gate use: every metric's name
 //!   (`"psnr"`, `"ssim"`, `"ciede2000"`, `"uiqm:paper"`, `"uciqe:jou"`, ...), its
 //!   [`Direction`] (higher or lower is better) and [`Metric::evaluate`] on [`MetricInputs`].
@@ -45,6 +47,7 @@
 pub mod environment;
 pub mod error;
 pub mod metrics;
+pub mod quality;
 pub mod regress;
 pub mod report;
 pub mod results;

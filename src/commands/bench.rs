@@ -5,6 +5,10 @@
 //!
 //! `turbid bench --perf`: the renderer's performance benchmark.
 //!
+//! `turbid bench --quality [--scenes a,b] [--baseline-binary PATH] --out DIR`: time to quality
+//! (turbid-eval's [`turbid_eval::quality`]): two seeds of each scene at N and 4N spp by this build
+//! and the baseline binary, ρ per layer, T(2 %), `quality.json` and `quality.md`.
+//!
 //! Renders a scene (default: the embedded spot-light seafloor at 256×192) and reports, as medians
 //! over repeats measured in the same run: paths per second, rays per second (camera, extension and
 //! shadow rays), and the RMSE of the beauty image against a 16× higher spp render of the same
@@ -34,20 +38,31 @@ pub struct BenchArgs {
     /// datasets of the same kind (single images, sequence or calibration views); repeatable.
     #[arg(long)]
     pub dataset: Vec<PathBuf>,
-    /// Output folder of the suite: results.json, report.md, report.html, images, plots and the
-    /// rendered datasets (reused on the next run).
+    /// Output folder of the suite (results.json, report.md, report.html, images, plots and the
+    /// rendered datasets, reused on the next run) or of --quality (quality.json, quality.md).
     #[arg(long, default_value = "reports/run")]
     pub out: PathBuf,
     /// Run the renderer performance benchmark.
     #[arg(long)]
     pub perf: bool,
+    /// Run the time-to-quality benchmark (writes quality.json and quality.md into --out).
+    #[arg(long)]
+    pub quality: bool,
+    /// Scenes of the time-to-quality benchmark, comma-separated (default: all of
+    /// spot-seafloor, spot-seafloor-harbour, spot-seafloor-jerlov-IB, color-checker-2.5m-coastal, sun-waves).
+    #[arg(long, value_delimiter = ',')]
+    pub scenes: Option<Vec<String>>,
+    /// A second `turbid` binary measured in the same run by the time-to-quality benchmark.
+    #[arg(long)]
+    pub baseline_binary: Option<PathBuf>,
     /// Scene to benchmark (default: the embedded spot-light seafloor).
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "256x192", value_parser = super::render::parse_resolution)]
-    pub resolution: [u32; 2],
-    /// Samples per pixel of the timed renders; the reference uses 16 times as many.
+    /// Image size WIDTHxHEIGHT (default 256x192 for --perf, 320x240 for --quality).
+    #[arg(long, value_parser = super::render::parse_resolution)]
+    pub resolution: Option<[u32; 2]>,
+    /// Samples per pixel of the timed renders; --perf's reference uses 16 times as many,
+    /// --quality renders at this N and at 4N.
     #[arg(long, default_value_t = 16)]
     pub spp: u32,
     /// Timed repeats (the median is reported).
@@ -86,15 +101,22 @@ fn rmse(a: &RenderedFrame, b: &RenderedFrame) -> f64 {
 
 /// Runs the benchmark.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let modes = usize::from(args.suite.is_some()) + usize::from(args.perf) + usize::from(args.quality);
+    if modes > 1 {
+        anyhow::bail!("give one of --suite, --perf and --quality");
+    }
     if let Some(suite) = &args.suite {
-        if args.perf {
-            anyhow::bail!("give either --suite or --perf, not both");
-        }
         return run_suite(suite, args);
     }
-    if !args.perf {
-        anyhow::bail!("say what to benchmark: `turbid bench --suite quick|full --out DIR` or `turbid bench --perf`");
+    if args.quality {
+        return run_quality(args);
     }
+    if !args.perf {
+        anyhow::bail!(
+            "say what to benchmark: `turbid bench --suite quick|full --out DIR`, `turbid bench --perf` or `turbid bench --quality --out DIR`"
+        );
+    }
+    let resolution = args.resolution.unwrap_or([256, 192]);
     let (mut desc, path) = match &args.scene {
         Some(p) => (load_description(p)?, p.clone()),
         None => (
@@ -105,7 +127,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     apply_overrides(
         &mut desc,
         &Overrides {
-            resolution: Some(args.resolution),
+            resolution: Some(resolution),
             spp: Some(args.spp),
             seed: None,
         },
@@ -127,8 +149,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     println!(
         "scene {} at {}x{}, {} spp, {} repeats",
         path.display(),
-        args.resolution[0],
-        args.resolution[1],
+        resolution[0],
+        resolution[1],
         args.spp,
         args.repeats
     );
@@ -176,6 +198,54 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(p) = &args.json {
         std::fs::write(p, serde_json::to_string_pretty(&serde_json::Value::Object(report))?)?;
     }
+    Ok(())
+}
+
+/// Runs the time-to-quality benchmark and prints its table.
+fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
+    use turbid_eval::quality::{Binary, QualityOptions, SCENE_NAMES, run_quality};
+    let current = std::env::current_exe().map_err(|e| anyhow::anyhow!("cannot find this executable: {e}"))?;
+    let mut binaries = vec![Binary {
+        label: "current".into(),
+        path: current,
+    }];
+    if let Some(b) = &args.baseline_binary {
+        if !b.is_file() {
+            anyhow::bail!("--baseline-binary {}: no such file", b.display());
+        }
+        binaries.push(Binary {
+            label: "baseline".into(),
+            path: b.clone(),
+        });
+    }
+    let scenes = match &args.scenes {
+        Some(s) => s.clone(),
+        None => SCENE_NAMES.iter().map(|s| s.to_string()).collect(),
+    };
+    for s in &scenes {
+        turbid_eval::quality::scene_toml(s)?;
+    }
+    if args.spp == 0 {
+        anyhow::bail!("--spp must be at least 1");
+    }
+    let options = QualityOptions {
+        binaries,
+        scenes,
+        spp: args.spp,
+        resolution: args.resolution.unwrap_or([320, 240]),
+        threads: args.threads,
+        out: args.out.clone(),
+    };
+    let started = std::time::Instant::now();
+    let report = run_quality(&options, |line| {
+        eprintln!("[{:>6.0} s] {line}", started.elapsed().as_secs_f64());
+    })?;
+    print!("{}", turbid_eval::quality::markdown(&report));
+    println!(
+        "wrote {} and {}",
+        args.out.join("quality.json").display(),
+        args.out.join("quality.md").display()
+    );
     Ok(())
 }
 
