@@ -56,6 +56,7 @@ fn frame(name: &str, index: u64, spp: u32, turbid: Option<(f32, f32)>) -> Render
             equiangular: turbid.is_some(),
         },
         progress: false,
+        target_noise: None,
     };
     let image = render(&scene, &options).unwrap().image;
     let truth = board_corners(&target, &scene.camera, &scene.pose);

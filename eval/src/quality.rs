@@ -30,7 +30,12 @@ use turbid_core::Image;
 use crate::error::{EvalError, RunError};
 
 /// The layers whose noise is measured: name and EXR channel prefix.
-pub const LAYERS: [(&str, &str); 4] = [("I", ""), ("direct", "direct."), ("backscatter", "backscatter."), ("clean", "clean.")];
+pub const LAYERS: [(&str, &str); 4] = [
+    ("I", ""),
+    ("direct", "direct."),
+    ("backscatter", "backscatter."),
+    ("clean", "clean."),
+];
 
 /// The relative noise targets T is reported for.
 pub const EPSILON: f64 = 0.02;
@@ -131,7 +136,11 @@ pub fn scene_toml(name: &str) -> Result<String, RunError> {
             let mut t = parse(COLOR_CHECKER)?;
             let vec3 = |v: Option<&toml::Value>| -> Option<[f64; 3]> {
                 let a = v?.as_array()?;
-                let f = |i: usize| a.get(i)?.as_float().or_else(|| a.get(i)?.as_integer().map(|x| x as f64));
+                let f = |i: usize| {
+                    a.get(i)?
+                        .as_float()
+                        .or_else(|| a.get(i)?.as_integer().map(|x| x as f64))
+                };
                 Some([f(0)?, f(1)?, f(2)?])
             };
             let camera = t
@@ -139,7 +148,9 @@ pub fn scene_toml(name: &str) -> Result<String, RunError> {
                 .and_then(toml::Value::as_table_mut)
                 .ok_or_else(|| RunError::Invalid("color-checker.toml has no [camera]".into()))?;
             let (Some(p), Some(l)) = (vec3(camera.get("position")), vec3(camera.get("look_at"))) else {
-                return Err(RunError::Invalid("color-checker.toml: camera position or look_at".into()));
+                return Err(RunError::Invalid(
+                    "color-checker.toml: camera position or look_at".into(),
+                ));
             };
             let d = [p[0] - l[0], p[1] - l[1], p[2] - l[2]];
             let s = 2.5 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -196,7 +207,10 @@ pub struct Measurement {
 impl Measurement {
     /// The noise of layer `name`.
     pub fn layer(&self, name: &str) -> Option<LayerNoise> {
-        LAYERS.iter().position(|(n, _)| *n == name).and_then(|i| self.noise.get(i).copied())
+        LAYERS
+            .iter()
+            .position(|(n, _)| *n == name)
+            .and_then(|i| self.noise.get(i).copied())
     }
 
     /// T([`EPSILON`]) of layer `name`.
@@ -243,7 +257,14 @@ fn io(path: &Path, e: std::io::Error) -> RunError {
 
 /// Renders `scene` with `binary` at `spp` and `seed` into `dir`, returning the image and the
 /// pixel loop's seconds.
-fn render(binary: &Binary, scene: &Path, dir: &Path, spp: u32, seed: u64, o: &QualityOptions) -> Result<(Image, f64), RunError> {
+fn render(
+    binary: &Binary,
+    scene: &Path,
+    dir: &Path,
+    spp: u32,
+    seed: u64,
+    o: &QualityOptions,
+) -> Result<(Image, f64), RunError> {
     let name = format!("spp{spp}-seed{seed}");
     let mut cmd = Command::new(&binary.path);
     cmd.arg("render")
@@ -349,7 +370,9 @@ pub fn markdown(report: &QualityReport) -> String {
             continue;
         };
         let rho = |name: &str| hi.layer(name).map_or("—".into(), |l| format!("{:.1} %", 100.0 * l.rho));
-        let ff = hi.layer("I").map_or("—".into(), |l| format!("{:.2} %", 100.0 * l.firefly_fraction));
+        let ff = hi
+            .layer("I")
+            .map_or("—".into(), |l| format!("{:.2} %", 100.0 * l.firefly_fraction));
         let t = |name: &str| r.time_to_quality(name);
         let failing: Vec<&str> = ["I", "clean"]
             .into_iter()
@@ -382,14 +405,24 @@ pub fn markdown(report: &QualityReport) -> String {
         s += "\n| scene | binary | T(2 %) I: baseline / this | T(2 %) clean: baseline / this |\n|---|---|---|---|\n";
         for other in &report.binaries[1..] {
             for r in report.results.iter().filter(|r| &r.binary == current) {
-                let Some(b) = report.results.iter().find(|x| x.scene == r.scene && x.binary == other.label) else {
+                let Some(b) = report
+                    .results
+                    .iter()
+                    .find(|x| x.scene == r.scene && x.binary == other.label)
+                else {
                     continue;
                 };
                 let ratio = |name: &str| match (b.time_to_quality(name), r.time_to_quality(name)) {
                     (Some((tb, _)), Some((tc, _))) if tc > 0.0 => format!("{:.1}×", tb / tc),
                     _ => "—".into(),
                 };
-                s += &format!("| {} | {} | {} | {} |\n", r.scene, other.label, ratio("I"), ratio("clean"));
+                s += &format!(
+                    "| {} | {} | {} | {} |\n",
+                    r.scene,
+                    other.label,
+                    ratio("I"),
+                    ratio("clean")
+                );
             }
         }
     }
@@ -404,7 +437,9 @@ mod tests {
     fn normals(seed: u64, n: usize) -> Vec<f64> {
         let mut state = seed;
         let mut uniform = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
         };
         (0..n)
@@ -429,7 +464,11 @@ mod tests {
         let b = grey(w, h, &nb.iter().map(|z| 2.0 + 0.1 * z).collect::<Vec<_>>());
         let n = layer_noise(&a, &b, "").unwrap();
         assert!((n.rho - 0.05).abs() < 0.0007, "rho = {}", n.rho);
-        assert!((n.firefly_fraction - 0.00075).abs() < 0.0006, "fireflies = {}", n.firefly_fraction);
+        assert!(
+            (n.firefly_fraction - 0.00075).abs() < 0.0006,
+            "fireflies = {}",
+            n.firefly_fraction
+        );
     }
 
     /// One pixel in a hundred 50× brighter in one render is a firefly; identical renders have no
@@ -454,8 +493,14 @@ mod tests {
         let a = grey(2, 2, &[1.0, f64::NAN, 1.0, 1.0]);
         let b = grey(2, 2, &[1.0; 4]);
         assert!(matches!(layer_noise(&a, &b, ""), Err(EvalError::NonFinite(_))));
-        assert!(matches!(layer_noise(&b, &grey(1, 4, &[1.0; 4]), ""), Err(EvalError::SizeMismatch(_))));
-        assert!(matches!(layer_noise(&b, &b, "clean."), Err(EvalError::MissingChannel(_))));
+        assert!(matches!(
+            layer_noise(&b, &grey(1, 4, &[1.0; 4]), ""),
+            Err(EvalError::SizeMismatch(_))
+        ));
+        assert!(matches!(
+            layer_noise(&b, &b, "clean."),
+            Err(EvalError::MissingChannel(_))
+        ));
     }
 
     /// Quadrupling N at fixed cost per sample halves ρ and leaves T unchanged.

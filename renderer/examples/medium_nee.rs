@@ -125,6 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         threads: Some(1),
         integrator: settings,
         progress: false,
+        target_noise: None,
     };
     if let Some(k) = args.get(5) {
         // One render of one strategy (for instruction counts under callgrind).

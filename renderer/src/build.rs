@@ -263,6 +263,14 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
         ));
     }
     ctx.positive("render.exposure", r.exposure)?;
+    if let Some(t) = r.target_noise
+        && !(t > 0.0 && t < 1.0)
+    {
+        return Err(ctx.err(
+            "render.target_noise",
+            format!("{t} must be in (0, 1), e.g. 0.02 for 2 %"),
+        ));
+    }
 
     // Camera.
     let c = &desc.camera;

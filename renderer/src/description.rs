@@ -197,6 +197,9 @@ pub struct RenderSection {
     pub equiangular: bool,
     /// Multiplier applied to the radiance before the 8-bit PNG is encoded.
     pub exposure: f32,
+    /// Render until the relative noise of I and of the clean layer (estimated from the two
+    /// halves of the samples) is at most this; `spp` is then the cap. Absent: exactly `spp`.
+    pub target_noise: Option<f32>,
 }
 
 impl Default for RenderSection {
@@ -209,6 +212,7 @@ impl Default for RenderSection {
             rr_depth: 8,
             equiangular: true,
             exposure: 1.0,
+            target_noise: None,
         }
     }
 }

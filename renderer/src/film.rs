@@ -158,6 +158,24 @@ impl PixelAccumulator {
         self.samples += 1;
     }
 
+    /// How many samples were added.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The sums of this and `other` (the same pixel's other samples), with this one's centre.
+    pub fn merged(&self, other: &PixelAccumulator) -> PixelAccumulator {
+        PixelAccumulator {
+            direct: self.direct + other.direct,
+            backscatter: self.backscatter + other.backscatter,
+            clean: self.clean + other.clean,
+            transmittance: self.transmittance + other.transmittance,
+            white: self.white + other.white,
+            samples: self.samples + other.samples,
+            ..*self
+        }
+    }
+
     /// Records the first surface of the pixel-centre ray.
     pub fn set_centre(&mut self, hit: Option<FirstHit>) {
         self.centre = hit;

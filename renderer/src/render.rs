@@ -31,6 +31,11 @@ pub struct RenderOptions {
     pub integrator: IntegratorSettings,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
+    /// Render until the estimated relative noise of I and of the clean layer is at most this
+    /// (`spp` is then the cap): passes of doubling spp, the noise estimated from the two
+    /// independent halves of the samples ([`estimate_noise`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_noise: Option<f32>,
 }
 
 impl RenderOptions {
@@ -47,6 +52,7 @@ impl RenderOptions {
                 equiangular: r.equiangular,
             },
             progress,
+            target_noise: r.target_noise,
         }
     }
 
@@ -62,6 +68,7 @@ impl RenderOptions {
                 equiangular: true,
             },
             progress: false,
+            target_noise: None,
         }
     }
 
@@ -77,6 +84,7 @@ impl RenderOptions {
                 equiangular: true,
             },
             progress: false,
+            target_noise: None,
         }
     }
 }
@@ -92,6 +100,59 @@ pub struct RenderStats {
     pub seconds: f64,
     /// Threads used.
     pub threads: usize,
+    /// Samples per pixel rendered (`spp`, or fewer when a noise target was met first).
+    #[serde(default)]
+    pub spp: u32,
+    /// The relative noise ρ of I and of the clean layer estimated from the two halves of the
+    /// samples ([`estimate_noise`]); absent below 2 spp.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<FrameNoise>,
+}
+
+/// A frame's relative noise: ρ = sqrt(mean_p (Y_a − Y_b)² / 2) / mean_p Y of the luminance of two
+/// independent half-sample images, divided by √2 for the whole frame (module doc of
+/// `turbid_eval::quality`, which measures the same between two seeds).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameNoise {
+    /// ρ of I = D + B.
+    pub image: f64,
+    /// ρ of the clean layer J.
+    pub clean: f64,
+}
+
+/// The noise of a frame from the two halves of its samples (`halves[p] = [a, b]` per pixel).
+pub fn estimate_noise(halves: &[[PixelAccumulator; 2]], response: &SpectralResponse) -> Option<FrameNoise> {
+    let luminance = |v: Vec3| 0.2126 * v.x as f64 + 0.7152 * v.y as f64 + 0.0722 * v.z as f64;
+    let mut sums = [[0.0f64; 2]; 2];
+    for [a, b] in halves {
+        if a.samples() == 0 || b.samples() == 0 {
+            return None;
+        }
+        let (a, b) = (a.finish(response), b.finish(response));
+        for (k, (ya, yb)) in [
+            (luminance(a.direct + a.backscatter), luminance(b.direct + b.backscatter)),
+            (luminance(a.clean), luminance(b.clean)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            sums[k][0] += 0.5 * (ya - yb).powi(2);
+            sums[k][1] += 0.5 * (ya + yb);
+        }
+    }
+    // One half's ρ over √2: the whole frame averages both.
+    let rho = |[msd, mean]: [f64; 2]| {
+        if mean > 0.0 {
+            (msd / mean.powi(2) * halves.len() as f64).sqrt() / std::f64::consts::SQRT_2
+        } else {
+            0.0
+        }
+    };
+    let rho = |s| if halves.is_empty() { 0.0 } else { rho(s) };
+    Some(FrameNoise {
+        image: rho(sums[0]),
+        clean: rho(sums[1]),
+    })
 }
 
 /// A rendered frame: the multi-layer image and its statistics.
@@ -136,37 +197,70 @@ pub fn render_with(scene: &Scene, options: &RenderOptions, integrator: &Integrat
     };
     let start = Instant::now();
     let threads = pool.current_num_threads();
-    let rows: Vec<(Vec<PixelValue>, u64)> = pool.install(|| {
-        (0..h)
-            .into_par_iter()
-            .map(|y| {
-                let rays = Cell::new(0u64);
-                let row = (0..w)
-                    .map(|x| render_pixel(scene, integrator, &response, options, x, y, &rays))
-                    .collect();
-                bar.inc(1);
-                (row, rays.get())
-            })
-            .collect()
-    });
+    // Per pixel, the accumulators of the two independent halves of its samples (even and odd
+    // sample numbers), kept across passes: the image at N spp is the same however many passes
+    // rendered it.
+    let mut halves = vec![[PixelAccumulator::default(); 2]; w * h];
+    let mut rays = 0;
+    let mut done = 0u32;
+    let mut noise = None;
+    for pass_end in pass_ends(options) {
+        bar.set_position(0);
+        let pass_rays: u64 = pool.install(|| {
+            halves
+                .par_chunks_mut(w.max(1))
+                .enumerate()
+                .map(|(y, row)| {
+                    let rays = Cell::new(0u64);
+                    for (x, acc) in row.iter_mut().enumerate() {
+                        render_pixel(scene, integrator, &response, options, x, y, done..pass_end, acc, &rays);
+                    }
+                    bar.inc(1);
+                    rays.get()
+                })
+                .sum()
+        });
+        rays += pass_rays;
+        done = pass_end;
+        noise = estimate_noise(&halves, &response);
+        if let (Some(target), Some(n)) = (options.target_noise, noise)
+            && n.image.max(n.clean) <= target as f64
+        {
+            break;
+        }
+    }
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
-    let mut pixels = Vec::with_capacity(w * h);
-    let mut rays = 0;
-    for (row, r) in rows {
-        pixels.extend(row);
-        rays += r;
-    }
+    let pixels: Vec<PixelValue> = halves.iter().map(|[a, b]| a.merged(b).finish(&response)).collect();
     let stats = RenderStats {
-        paths: (w * h) as u64 * options.spp as u64,
+        paths: (w * h) as u64 * done as u64,
         rays,
         seconds,
         threads,
+        spp: done,
+        noise,
     };
     Ok(RenderedFrame {
         image: frame_image(w, h, &pixels),
         stats,
     })
+}
+
+/// The sample counts at which passes end: `spp` in one pass, or with a noise target doubling
+/// from 8 (or `spp` if less) up to the cap `spp`.
+fn pass_ends(options: &RenderOptions) -> Vec<u32> {
+    let cap = options.spp;
+    if options.target_noise.is_none() || cap <= 8 {
+        return vec![cap];
+    }
+    let mut ends = Vec::new();
+    let mut n = 8u32;
+    while n < cap {
+        ends.push(n);
+        n = n.saturating_mul(2);
+    }
+    ends.push(cap);
+    ends
 }
 
 /// Whether a housing's refraction depends on the wavelength (any index that is not a constant).
@@ -187,6 +281,8 @@ fn world_ray(scene: &Scene, pose: &Pose, pixel: DVec2, lambda: f32) -> Option<(V
     Some((o.as_vec3(), d.as_vec3()))
 }
 
+/// Adds samples `samples` of pixel (x, y) to its two half accumulators (even and odd sample
+/// numbers); the pixel-centre attributes are set with the first sample.
 fn render_pixel(
     scene: &Scene,
     integrator: &Integrator,
@@ -194,28 +290,34 @@ fn render_pixel(
     options: &RenderOptions,
     x: usize,
     y: usize,
+    samples: std::ops::Range<u32>,
+    halves: &mut [PixelAccumulator; 2],
     rays: &Cell<u64>,
-) -> PixelValue {
+) {
     let pixel_index = (y * scene.camera.width as usize + x) as u64;
-    let mut acc = PixelAccumulator::default();
     let exposure = scene.camera.shutter.row_exposure_interval(y as u32);
-    // Exact first-surface attributes from the ray through the pixel centre at mid-exposure.
-    let centre = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-    let mid_pose = scene.trajectory.pose_at(exposure.mid_s());
-    if let Some((o, d)) = world_ray(scene, &mid_pose, centre, 550.0) {
-        let exit = scene.medium.exit_distance(o, d);
-        let hit = scene.geometry.intersect(o, d, 0.0, exit);
-        acc.set_centre(hit.map(|h| crate::integrator::FirstHit {
-            range: h.t,
-            normal: h.ns,
-            albedo: integrator.first_hit_albedo(&h),
-        }));
+    if samples.start == 0 {
+        // Exact first-surface attributes from the ray through the pixel centre at mid-exposure.
+        let centre = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+        let mid_pose = scene.trajectory.pose_at(exposure.mid_s());
+        if let Some((o, d)) = world_ray(scene, &mid_pose, centre, 550.0) {
+            let exit = scene.medium.exit_distance(o, d);
+            let hit = scene.geometry.intersect(o, d, 0.0, exit);
+            let first = hit.map(|h| crate::integrator::FirstHit {
+                range: h.t,
+                normal: h.ns,
+                albedo: integrator.first_hit_albedo(&h),
+            });
+            halves[0].set_centre(first);
+            halves[1].set_centre(first);
+        }
     }
     // A dispersive port refracts each wavelength differently: only the hero wavelength keeps its ray.
     let dispersive = housing_is_dispersive(&scene.camera.housing);
-    for s in 0..options.spp {
-        let mut sampler = Sampler::new(options.seed, pixel_index, s as u64);
-        let mut wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+    for s in samples {
+        let acc = &mut halves[(s % 2) as usize];
+        let mut sampler = Sampler::pixel_sample(options.seed, pixel_index, s as u64);
+        let mut wl = SampledWavelengths::sample_visible(sampler.next_f32());
         if dispersive {
             wl.terminate_secondary();
         }
@@ -230,5 +332,4 @@ fn render_pixel(
         let sample = integrator.camera_sample(o, d, wl, &mut sampler, rays);
         acc.add(response, &wl, &sample);
     }
-    acc.finish(response)
 }

@@ -4,8 +4,11 @@
 //! Wilkie et al. 2014, "Hero Wavelength Spectral Sampling", EGSR; as in pbrt-v4's
 //! `SampledWavelengths`): a hero wavelength λ₀ is drawn uniformly over
 //! [`LAMBDA_MIN`, `LAMBDA_MAX`] and the other three are λ₀ rotated by quarters of the range.
-//! Each of the four carries the same pdf 1/(λmax − λmin); estimates of the four are combined
-//! by the one-sample balance heuristic, which for equal pdfs is their mean.
+//! Renders draw the four from pbrt-v4's visible-wavelength density p(λ) ∝ 1/cosh²(0.0072 (λ − 538))
+//! instead ([`SampledWavelengths::sample_visible`], renormalised to the rendered range): the hero
+//! is rotated by quarters of its cumulative distribution, so the four stay stratified, and each
+//! carries its own pdf. The density follows the eye's response ȳ, so luminance, which is what
+//! people see as noise, needs fewer samples than under uniform wavelengths.
 //!
 //! A [`SampledSpectrum`] is a `glam::Vec4` of values at those four wavelengths, so spectral
 //! arithmetic is SIMD for free (as in Psychopath).
@@ -49,6 +52,34 @@ impl SampledWavelengths {
         Self {
             lambda: Vec4::from_array(lambda),
             pdf: Vec4::splat(1.0 / range),
+        }
+    }
+
+    /// Hero-wavelength sampling from the visible density p(λ) = k / cosh²(0.0072 (λ − 538)) on
+    /// [`LAMBDA_MIN`, `LAMBDA_MAX`] (pbrt-v4's `SampleVisibleWavelengths`, renormalised): the
+    /// i-th wavelength is the inverse cumulative distribution at u + i/4 (wrapped), its pdf p(λᵢ).
+    pub fn sample_visible(u: f32) -> Self {
+        const A: f64 = 0.0072;
+        const CENTRE: f64 = 538.0;
+        let (lo, hi) = (
+            (A * (LAMBDA_MIN as f64 - CENTRE)).tanh(),
+            (A * (LAMBDA_MAX as f64 - CENTRE)).tanh(),
+        );
+        let mut lambda = [0.0; 4];
+        let mut pdf = [0.0; 4];
+        for i in 0..4 {
+            let mut v = u as f64 + i as f64 / 4.0;
+            if v >= 1.0 {
+                v -= 1.0;
+            }
+            let l = (CENTRE + (lo + v * (hi - lo)).atanh() / A).clamp(LAMBDA_MIN as f64, LAMBDA_MAX as f64);
+            let c = (A * (l - CENTRE)).cosh();
+            lambda[i] = l as f32;
+            pdf[i] = (A / (c * c * (hi - lo))) as f32;
+        }
+        Self {
+            lambda: Vec4::from_array(lambda),
+            pdf: Vec4::from_array(pdf),
         }
     }
 
@@ -437,6 +468,48 @@ mod tests {
         for w in l.windows(2) {
             assert!((w[1] - w[0] - step).abs() < 1e-3, "{l:?}");
         }
+    }
+
+    /// The visible density integrates to 1 over the range (midpoint quadrature, 1 nm), and a
+    /// wavelength drawn at u has the cumulative probability u (its CDF by the same quadrature).
+    #[test]
+    fn visible_wavelengths_follow_their_density() {
+        // The density by its closed form, independent of the sampling code.
+        let pdf_at = |l: f32| {
+            let a = 0.0072f64;
+            let z = (a * (LAMBDA_MAX as f64 - 538.0)).tanh() - (a * (LAMBDA_MIN as f64 - 538.0)).tanh();
+            a / ((a * (l as f64 - 538.0)).cosh().powi(2) * z)
+        };
+        let total: f64 = (0..340).map(|k| pdf_at(LAMBDA_MIN + k as f32 + 0.5)).sum();
+        assert!((total - 1.0).abs() < 1e-4, "∫p = {total}");
+        for u in [0.05f32, 0.3, 0.5, 0.77, 0.95] {
+            let wl = SampledWavelengths::sample_visible(u);
+            let l = wl.lambda.x;
+            let n = ((l - LAMBDA_MIN) * 10.0) as usize;
+            let cdf: f64 = (0..n)
+                .map(|k| pdf_at(LAMBDA_MIN + (k as f32 + 0.5) / 10.0) / 10.0)
+                .sum();
+            assert!((cdf - u as f64).abs() < 2e-3, "u = {u}: CDF(λ = {l}) = {cdf}");
+            assert!((wl.pdf.x as f64 - pdf_at(l)).abs() < 1e-6 * pdf_at(l).max(1.0));
+        }
+    }
+
+    /// Y of an equal-energy spectrum estimated from visible wavelengths, stratified over the hero,
+    /// is 1 with the chromaticity of illuminant E, as under uniform sampling.
+    #[test]
+    fn the_xyz_estimate_from_visible_wavelengths_is_unbiased() {
+        let n = 4096;
+        let mut xyz = Vec3::ZERO;
+        for i in 0..n {
+            xyz += SampledWavelengths::sample_visible((i as f32 + 0.5) / n as f32).to_xyz(Vec4::ONE);
+        }
+        xyz /= n as f32;
+        let s = xyz.x + xyz.y + xyz.z;
+        assert!((xyz.y - 1.0).abs() < 1e-3, "{xyz:?}");
+        assert!(
+            (xyz.x / s - 1.0 / 3.0).abs() < 2e-3 && (xyz.y / s - 1.0 / 3.0).abs() < 2e-3,
+            "{xyz:?}"
+        );
     }
 
     #[test]

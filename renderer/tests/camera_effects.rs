@@ -55,6 +55,7 @@ fn edge_columns(text: &str) -> (Vec<f64>, turbid_render::scene::Scene) {
             equiangular: false,
         },
         progress: false,
+        target_noise: None,
     };
     let frame = render(&scene, &options).unwrap();
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);

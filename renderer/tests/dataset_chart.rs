@@ -34,6 +34,7 @@ fn colorchecker_patch_quads_enclose_the_rendered_patches() {
             equiangular: false,
         },
         progress: false,
+        target_noise: None,
     };
     let img = render(&scene, &options).unwrap().image;
     let w = scene.camera.width as i64;

@@ -107,6 +107,7 @@ fn particles_are_rendered_in_front_of_the_seafloor() {
             equiangular: false,
         },
         progress: false,
+        target_noise: None,
     };
     let img = render(&scene, &options).unwrap().image;
     let z = img.plane("Z").unwrap();

@@ -55,6 +55,7 @@ fn compare(name: &str, spp: u32) -> Comparison {
             threads: None,
             integrator: settings,
             progress: false,
+            target_noise: None,
         };
         render(&scene, &options).unwrap().image
     };
@@ -129,17 +130,18 @@ fn compare(name: &str, spp: u32) -> Comparison {
     for (k, (mt, mm, sigma)) in regions.iter().enumerate() {
         let peak = mm.iter().cloned().fold(0.0, f64::max);
         for c in 0..3 {
-            let z = if sigma[c] > 0.0 {
-                (mt[c] - mm[c]) / sigma[c]
-            } else {
-                0.0
-            };
+            // The two renderers' colour matching (CIE tables; 380–720 nm here, 360–830 nm in
+            // Mitsuba) differ at the 0.1 % level in X, Y and Z. A channel that is a small difference
+            // of them (R of blue-green water, 1 % of G) inherits that as an absolute error, so
+            // 0.1 % of the region's brightest channel is added to σ as a systematic floor.
+            let sigma_c = (sigma[c].powi(2) + (1e-3 * peak).powi(2)).sqrt();
+            let z = if sigma_c > 0.0 { (mt[c] - mm[c]) / sigma_c } else { 0.0 };
             assert!(
                 z.abs() < 4.0,
                 "{name}: region {k} channel {c}: Turbid {} vs Mitsuba {} is {z:.2} sigma ({})",
                 mt[c],
                 mm[c],
-                sigma[c]
+                sigma_c
             );
             max_z = max_z.max(z.abs());
             let lit = mm[c] >= 0.05 * peak && peak >= 0.02 * brightest && mm[c] > 0.0;

@@ -144,6 +144,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             equiangular,
         },
         progress: false,
+        target_noise: None,
     };
     let go = |o: &RenderOptions| render(&scene, o).map_err(|e| anyhow::anyhow!("{e}"));
     println!(
