@@ -133,6 +133,9 @@ impl DatasetPlan {
         if let Some(d) = spec.dataset.max_depth {
             desc.render.max_depth = d;
         }
+        if let Some(t) = spec.dataset.target_noise {
+            desc.render.target_noise = Some(t);
+        }
 
         // Water.
         if let Some(w) = spec.water.levels.get(level("water.levels")) {

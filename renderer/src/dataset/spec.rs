@@ -90,6 +90,10 @@ pub struct DatasetSection {
     /// Maximum path vertices (overrides the scene's).
     #[serde(default)]
     pub max_depth: Option<u32>,
+    /// Render each frame until its relative noise (I and clean) is at most this, with `spp` as the
+    /// cap (overrides the scene's `render.target_noise`); each sidecar records the noise reached.
+    #[serde(default)]
+    pub target_noise: Option<f32>,
     /// How levels combine.
     #[serde(default)]
     pub design: Design,
