@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, EulerRot, Mat4, Quat, Vec2, Vec3};
-use turbid_core::camera::{Camera, Pose};
+use turbid_core::camera::{Camera, Keyframe, Pose, Trajectory};
 
 use crate::accel::Geometry;
 use crate::description::*;
@@ -239,13 +239,45 @@ pub fn apply_overrides(desc: &mut SceneDescription, o: &Overrides) {
 }
 
 /// Validates a description and builds the scene; `path` is the scene file (assets are
-/// relative to its folder).
+/// relative to its folder). The sections are checked in the file's order: render, camera,
+/// water, lights, objects, then sun, sky and surface.
 pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, RenderError> {
     let ctx = Ctx {
         path,
         base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
-    let r = &desc.render;
+    validate_render(&ctx, &desc.render)?;
+    let c = &desc.camera;
+    let (camera, pose, trajectory) = build_camera(&ctx, c, desc.render.resolution)?;
+    let medium = build_water(&ctx, &desc.water, c)?;
+    let lights = build_lights(&ctx, &desc.lights, &desc.water, &pose)?;
+    let Objects {
+        materials,
+        emissions,
+        meshes,
+    } = build_objects(&ctx, &desc.objects)?;
+
+    // Sun, sky and sea surface: the caustic field reaches down to the lowest geometry.
+    let lowest_z = meshes
+        .iter()
+        .flat_map(|m| m.positions.iter())
+        .map(|p| p.z)
+        .fold(f32::INFINITY, f32::min);
+    let time_s = desc.surface.as_ref().map_or(0.0, |s| s.time_s);
+    let sun_sky = sun_sky(desc, path, lowest_z, time_s, false)?;
+
+    let geometry = Geometry::new(meshes);
+    let mut scene = Scene::new(geometry, materials, emissions, lights, medium, camera, pose);
+    scene.sun_sky = sun_sky;
+    // The sidecar's `pose` is the pose at the frame start, whatever defines the motion.
+    scene.pose = trajectory.pose_at(0.0);
+    scene.trajectory = trajectory;
+    scene.sensor = c.sensor;
+    Ok(scene)
+}
+
+/// Checks `[render]`: resolution, samples, depth and exposure.
+fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
     let [w, h] = r.resolution;
     if w == 0 || h == 0 || w > MAX_RESOLUTION || h > MAX_RESOLUTION {
         return Err(ctx.err(
@@ -262,10 +294,12 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
             format!("{} must be between 1 and 1024", r.max_depth),
         ));
     }
-    ctx.positive("render.exposure", r.exposure)?;
+    ctx.positive("render.exposure", r.exposure)
+}
 
-    // Camera.
-    let c = &desc.camera;
+/// The camera of `[camera]` for an image of `[w, h]` pixels, its pose at the frame start and its
+/// motion.
+fn build_camera(ctx: &Ctx, c: &CameraSection, [w, h]: [u32; 2]) -> Result<(Camera, Pose, Trajectory), RenderError> {
     ctx.finite("camera.position", &c.position)?;
     ctx.finite("camera.look_at", &c.look_at)?;
     ctx.finite("camera.up", &c.up)?;
@@ -297,8 +331,14 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
         Vec3::from_array(c.up).as_dvec3(),
     )
     .ok_or_else(|| ctx.err("camera.look_at", "must differ from the position and not lie along `up`"))?;
-    let trajectory = match &c.motion {
-        None => turbid_core::camera::Trajectory::Static { pose },
+    let trajectory = camera_motion(ctx, c, pose)?;
+    Ok((camera, pose, trajectory))
+}
+
+/// The camera's motion from `camera.motion`: static, keyframes or constant velocities from `pose`.
+fn camera_motion(ctx: &Ctx, c: &CameraSection, pose: Pose) -> Result<Trajectory, RenderError> {
+    Ok(match &c.motion {
+        None => Trajectory::Static { pose },
         Some(m) if !m.keyframes.is_empty() => {
             if m.linear_velocity_m_s != [0.0; 3] || m.angular_velocity_deg_s != [0.0; 3] {
                 return Err(ctx.err("camera.motion", "give either velocities or keyframes, not both"));
@@ -315,9 +355,9 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
                     DVec3::from_array(k.up),
                 )
                 .ok_or_else(|| ctx.err(key.clone(), "look_at must differ from position and not lie along up"))?;
-                keyframes.push(turbid_core::camera::Keyframe { time_s: k.time_s, pose });
+                keyframes.push(Keyframe { time_s: k.time_s, pose });
             }
-            let t = turbid_core::camera::Trajectory::Keyframes { keyframes };
+            let t = Trajectory::Keyframes { keyframes };
             t.validate()
                 .map_err(|e| ctx.err("camera.motion.keyframes", e.to_string()))?;
             t
@@ -327,18 +367,19 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
             if v.iter().chain(&wdeg).any(|x| !x.is_finite()) {
                 return Err(ctx.err("camera.motion", "velocities must be finite"));
             }
-            turbid_core::camera::Trajectory::ConstantVelocity {
+            Trajectory::ConstantVelocity {
                 pose,
                 time_s: 0.0,
                 linear_velocity_m_s: DVec3::from_array(v),
                 angular_velocity_rad_s: DVec3::from_array(wdeg) * std::f64::consts::PI / 180.0,
             }
         }
-    };
+    })
+}
 
-    // Water.
-    let wsec = &desc.water;
-    let medium = water_medium(&ctx, wsec)?;
+/// The medium of `[water]`, with its phase function checked and the camera `c` under the surface.
+fn build_water(ctx: &Ctx, wsec: &WaterSection, c: &CameraSection) -> Result<HomogeneousMedium, RenderError> {
+    let medium = water_medium(ctx, wsec)?;
     medium.phase.validate().map_err(|m| ctx.err("water.phase", m))?;
     if let Some(z) = wsec.surface_z {
         ctx.finite("water.surface_z", &[z])?;
@@ -349,8 +390,17 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
             ));
         }
     }
+    Ok(medium)
+}
 
-    // Lights.
+/// The point, spot and directional lights of `[[lights]]`; those in the camera frame are placed
+/// by the camera's `pose`.
+fn build_lights(
+    ctx: &Ctx,
+    sections: &[LightSection],
+    wsec: &WaterSection,
+    pose: &Pose,
+) -> Result<Vec<Light>, RenderError> {
     let cam_to_world_p = |p: [f32; 3], frame: LightFrame| -> Vec3 {
         match frame {
             LightFrame::World => Vec3::from_array(p),
@@ -364,7 +414,7 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
         }
     };
     let mut lights = Vec::new();
-    for (i, l) in desc.lights.iter().enumerate() {
+    for (i, l) in sections.iter().enumerate() {
         let key = format!("lights[{i}]");
         let light = match l {
             LightSection::Point {
@@ -440,14 +490,25 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
         light.validate().map_err(|m| ctx.err(key.clone(), m))?;
         lights.push(light);
     }
+    Ok(lights)
+}
 
-    // Objects.
+/// The meshes of `[[objects]]`, each with its own material (index into `materials`) and emission
+/// (index into `emissions`), in the world frame.
+struct Objects {
+    materials: Vec<Material>,
+    emissions: Vec<Emission>,
+    meshes: Vec<TriangleMesh>,
+}
+
+/// The meshes, materials and emissions of `[[objects]]`.
+fn build_objects(ctx: &Ctx, objects: &[ObjectSection]) -> Result<Objects, RenderError> {
     let mut materials = Vec::new();
     let mut emissions = Vec::new();
     let mut meshes = Vec::new();
-    for (i, o) in desc.objects.iter().enumerate() {
+    for (i, o) in objects.iter().enumerate() {
         let key = format!("objects[{i}]");
-        let transform = object_transform(&ctx, &key, &o.transform)?;
+        let transform = object_transform(ctx, &key, &o.transform)?;
         let emission = match &o.emission {
             Some(e) => {
                 if !(e.radiance >= 0.0 && e.radiance.is_finite()) {
@@ -466,69 +527,80 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
             None => None,
         };
         let explicit = match &o.material {
-            Some(m) => Some(material(&ctx, &format!("{key}.material"), m)?),
+            Some(m) => Some(material(ctx, &format!("{key}.material"), m)?),
             None => None,
         };
-        let mut add = |mut m: TriangleMesh, default: Material, materials: &mut Vec<Material>| {
+        for (mut m, default) in shape_meshes(ctx, &format!("{key}.shape"), &o.shape)? {
             materials.push(explicit.clone().unwrap_or(default));
             m.material = materials.len() - 1;
             m.emission = emission;
             m.transform(transform);
             meshes.push(m);
-        };
-        let grey = Material::Diffuse {
-            albedo: Texture::Constant(Vec3::splat(0.5)),
-        };
-        let skey = format!("{key}.shape");
-        match &o.shape {
-            ShapeSpec::Seafloor {
-                size,
-                resolution,
-                amplitude,
-                feature_size,
-                seed,
-            } => {
-                ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
-                ctx.positive(&format!("{skey}.feature_size"), *feature_size)?;
-                ctx.finite(&format!("{skey}.amplitude"), &[*amplitude])?;
-                if *resolution == 0 || *resolution > 4096 {
-                    return Err(ctx.err(
-                        format!("{skey}.resolution"),
-                        format!("{resolution} must be between 1 and 4096"),
-                    ));
-                }
-                let m = seafloor::heightfield(
-                    Vec2::from_array(*size),
-                    *resolution,
-                    *amplitude,
-                    *feature_size,
-                    *seed,
-                    0,
-                );
-                let default = Material::Diffuse {
-                    albedo: Texture::Seafloor {
-                        sand: Vec3::from_array(sand_default()),
-                        rock: Vec3::from_array(rock_default()),
-                        scale: 1.0,
-                        seed: *seed,
-                    },
-                };
-                add(m, default, &mut materials);
+        }
+    }
+    Ok(Objects {
+        materials,
+        emissions,
+        meshes,
+    })
+}
+
+/// The meshes of one object's shape (`skey` its key), in the object's frame, each with the
+/// material it has when the object names none.
+fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(TriangleMesh, Material)>, RenderError> {
+    let grey = Material::Diffuse {
+        albedo: Texture::Constant(Vec3::splat(0.5)),
+    };
+    Ok(match shape {
+        ShapeSpec::Seafloor {
+            size,
+            resolution,
+            amplitude,
+            feature_size,
+            seed,
+        } => {
+            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
+            ctx.positive(&format!("{skey}.feature_size"), *feature_size)?;
+            ctx.finite(&format!("{skey}.amplitude"), &[*amplitude])?;
+            if *resolution == 0 || *resolution > 4096 {
+                return Err(ctx.err(
+                    format!("{skey}.resolution"),
+                    format!("{resolution} must be between 1 and 4096"),
+                ));
             }
-            ShapeSpec::Rocks {
-                count,
-                area,
-                radius,
-                seed,
-            } => {
-                ctx.finite(&format!("{skey}.area"), area)?;
-                if !(radius[0] > 0.0 && radius[1] >= radius[0] && radius[1].is_finite()) {
-                    return Err(ctx.err(format!("{skey}.radius"), "needs 0 < min <= max"));
-                }
-                if *count > 10_000 {
-                    return Err(ctx.err(format!("{skey}.count"), format!("{count} rocks is more than 10000")));
-                }
-                for k in 0..*count {
+            let m = seafloor::heightfield(
+                Vec2::from_array(*size),
+                *resolution,
+                *amplitude,
+                *feature_size,
+                *seed,
+                0,
+            );
+            let default = Material::Diffuse {
+                albedo: Texture::Seafloor {
+                    sand: Vec3::from_array(sand_default()),
+                    rock: Vec3::from_array(rock_default()),
+                    scale: 1.0,
+                    seed: *seed,
+                },
+            };
+            vec![(m, default)]
+        }
+        ShapeSpec::Rocks {
+            count,
+            area,
+            radius,
+            seed,
+        } => {
+            ctx.finite(&format!("{skey}.area"), area)?;
+            if !(radius[0] > 0.0 && radius[1] >= radius[0] && radius[1].is_finite()) {
+                return Err(ctx.err(format!("{skey}.radius"), "needs 0 < min <= max"));
+            }
+            if *count > 10_000 {
+                return Err(ctx.err(format!("{skey}.count"), format!("{count} rocks is more than 10000")));
+            }
+            (0..*count)
+                .map(|k| {
                     let (u, v, s) = (
                         seafloor::hash01(k, 0, *seed),
                         seafloor::hash01(k, 1, *seed),
@@ -549,88 +621,68 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
                             seed: k,
                         },
                     };
-                    add(m, default, &mut materials);
-                }
-            }
-            ShapeSpec::Rectangle { center, size } => {
-                ctx.finite(&format!("{skey}.center"), center)?;
-                ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
-                add(
-                    TriangleMesh::rectangle(center[0], center[1], center[2], size[0], size[1], 0),
-                    grey,
-                    &mut materials,
-                );
-            }
-            ShapeSpec::Box { center, size, inward } => {
-                ctx.finite(&format!("{skey}.center"), center)?;
-                ctx.positive(&format!("{skey}.size"), size[0].min(size[1]).min(size[2]))?;
-                let m = TriangleMesh::cuboid(Vec3::from_array(*center), 0.5 * Vec3::from_array(*size), *inward, 0);
-                add(m, grey, &mut materials);
-            }
-            ShapeSpec::Sphere { center, radius } => {
-                ctx.finite(&format!("{skey}.center"), center)?;
-                ctx.positive(&format!("{skey}.radius"), *radius)?;
-                // Tessellate so the chord's sagitta r(1 − cos(π/n)) stays within max(0.2 mm, r/500):
-                // fine for a boulder, a few hundred triangles for a marine-snow particle.
-                let tol = (2e-4f32).max(radius / 500.0);
-                let segments = (std::f32::consts::PI / (1.0 - tol / radius).clamp(-1.0, 1.0).acos())
-                    .ceil()
-                    .clamp(12.0, 96.0) as u32;
-                add(
-                    TriangleMesh::sphere(Vec3::from_array(*center), *radius, segments / 2, segments, 0),
-                    grey,
-                    &mut materials,
-                );
-            }
-            ShapeSpec::Amphora { height } => {
-                if !(*height > 0.0 && *height < 100.0) {
-                    return Err(ctx.err(
-                        format!("{skey}.height"),
-                        format!("{height} must lie in (0, 100) metres"),
-                    ));
-                }
-                let terracotta = Material::Diffuse {
-                    albedo: Texture::Constant(Vec3::new(0.45, 0.22, 0.12)),
-                };
-                add(crate::amphora::amphora(*height, 0), terracotta, &mut materials);
-            }
-            ShapeSpec::Mesh { file } => {
-                let asset = ctx.asset(file);
-                if !asset.is_file() {
-                    return Err(RenderError::Asset {
-                        path: path.to_path_buf(),
-                        key: format!("{skey}.file"),
-                        asset,
-                        message: "no such file".into(),
-                    });
-                }
-                let imported = crate::import::load_mesh_file(&asset).map_err(|m| RenderError::Asset {
-                    path: path.to_path_buf(),
-                    key: format!("{skey}.file"),
-                    asset: asset.clone(),
-                    message: m,
-                })?;
-                for im in imported {
-                    add(im.mesh, Material::Diffuse { albedo: im.albedo }, &mut materials);
-                }
-            }
+                    (m, default)
+                })
+                .collect()
         }
-    }
-    let lowest_z = meshes
-        .iter()
-        .flat_map(|m| m.positions.iter())
-        .map(|p| p.z)
-        .fold(f32::INFINITY, f32::min);
-    let time_s = desc.surface.as_ref().map_or(0.0, |s| s.time_s);
-    let sun_sky = sun_sky(desc, path, lowest_z, time_s, false)?;
-    let geometry = Geometry::new(meshes);
-    let mut scene = Scene::new(geometry, materials, emissions, lights, medium, camera, pose);
-    scene.sun_sky = sun_sky;
-    // The sidecar's `pose` is the pose at the frame start, whatever defines the motion.
-    scene.pose = trajectory.pose_at(0.0);
-    scene.trajectory = trajectory;
-    scene.sensor = c.sensor;
-    Ok(scene)
+        ShapeSpec::Rectangle { center, size } => {
+            ctx.finite(&format!("{skey}.center"), center)?;
+            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
+            let m = TriangleMesh::rectangle(center[0], center[1], center[2], size[0], size[1], 0);
+            vec![(m, grey)]
+        }
+        ShapeSpec::Box { center, size, inward } => {
+            ctx.finite(&format!("{skey}.center"), center)?;
+            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]).min(size[2]))?;
+            let m = TriangleMesh::cuboid(Vec3::from_array(*center), 0.5 * Vec3::from_array(*size), *inward, 0);
+            vec![(m, grey)]
+        }
+        ShapeSpec::Sphere { center, radius } => {
+            ctx.finite(&format!("{skey}.center"), center)?;
+            ctx.positive(&format!("{skey}.radius"), *radius)?;
+            // Tessellate so the chord's sagitta r(1 − cos(π/n)) stays within max(0.2 mm, r/500):
+            // fine for a boulder, a few hundred triangles for a marine-snow particle.
+            let tol = (2e-4f32).max(radius / 500.0);
+            let segments = (std::f32::consts::PI / (1.0 - tol / radius).clamp(-1.0, 1.0).acos())
+                .ceil()
+                .clamp(12.0, 96.0) as u32;
+            let m = TriangleMesh::sphere(Vec3::from_array(*center), *radius, segments / 2, segments, 0);
+            vec![(m, grey)]
+        }
+        ShapeSpec::Amphora { height } => {
+            if !(*height > 0.0 && *height < 100.0) {
+                return Err(ctx.err(
+                    format!("{skey}.height"),
+                    format!("{height} must lie in (0, 100) metres"),
+                ));
+            }
+            let terracotta = Material::Diffuse {
+                albedo: Texture::Constant(Vec3::new(0.45, 0.22, 0.12)),
+            };
+            vec![(crate::amphora::amphora(*height, 0), terracotta)]
+        }
+        ShapeSpec::Mesh { file } => {
+            let asset = ctx.asset(file);
+            if !asset.is_file() {
+                return Err(RenderError::Asset {
+                    path: ctx.path.to_path_buf(),
+                    key: format!("{skey}.file"),
+                    asset,
+                    message: "no such file".into(),
+                });
+            }
+            let imported = crate::import::load_mesh_file(&asset).map_err(|m| RenderError::Asset {
+                path: ctx.path.to_path_buf(),
+                key: format!("{skey}.file"),
+                asset: asset.clone(),
+                message: m,
+            })?;
+            imported
+                .into_iter()
+                .map(|im| (im.mesh, Material::Diffuse { albedo: im.albedo }))
+                .collect()
+        }
+    })
 }
 
 fn sand_default() -> [f32; 3] {
