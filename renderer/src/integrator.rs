@@ -109,6 +109,7 @@ use std::cell::Cell;
 use glam::{Vec3, Vec4};
 
 use crate::accel::{SurfaceHit, ray_epsilon};
+use crate::light::sampling::{LightEntry, LightQuery, LightSet, LightSpectra};
 use crate::light::{Light, cone_interval};
 use crate::material::{Material, fresnel_dielectric, reflect, refract};
 use crate::medium::MediumCoefficients;
@@ -118,7 +119,7 @@ use crate::rgb_spectrum::RgbBasis;
 use crate::rng::Sampler;
 use crate::sampling::{
     Frame, TruncatedExponential, cosine_hemisphere, free_flight_pdf_from_transmittance, power_heuristic,
-    sample_free_flight,
+    sample_free_flight, uniform_index,
 };
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, SpectrumLookup};
@@ -334,25 +335,26 @@ struct PathContext<'a> {
     /// Inside a clear dielectric object (no medium).
     in_clear: bool,
     /// The first lights' spectra at the path's wavelengths, evaluated once per path.
-    light_spectra: [SampledSpectrum; CACHED_LIGHTS],
+    light_spectra: LightSpectra,
     /// Every vertex since the camera was specular (dielectric or the water surface): only such
     /// paths collect the sun and sky through the surface; the others have them by NEE.
     specular_chain: bool,
 }
 
-/// A uniform choice among `n` ≥ 1 from u ∈ [0, 1): ⌊u n⌋ clamped to n − 1, which is 0 for n = 1
-/// without the arithmetic (the caller still draws u, so the random stream is the same).
-#[inline(always)]
-fn uniform_index(u: f32, n: usize) -> usize {
-    if n == 1 {
-        0
-    } else {
-        ((u * n as f32) as usize).min(n - 1)
+impl PathContext<'_> {
+    /// What light sampling needs of the path at its current point.
+    #[inline]
+    fn light_query(&mut self) -> LightQuery<'_> {
+        LightQuery {
+            wl: &self.wl,
+            coeffs: &self.coeffs,
+            in_clear: self.in_clear,
+            light_spectra: &self.light_spectra,
+            sampler: self.sampler,
+            rays: self.rays,
+        }
     }
 }
-
-/// How many lights' spectra a path caches.
-const CACHED_LIGHTS: usize = 8;
 
 // `Surface`: a hit, with the texture's value there ([`crate::texture::Texture::eval`]) when it
 // was looked up already. `WaterSurface`: a Fresnel reflection under the water surface at `x`,
@@ -412,7 +414,8 @@ struct ScatterPoint {
 pub struct Integrator<'s> {
     scene: &'s Scene,
     settings: IntegratorSettings,
-    light_select_pdf: f32,
+    /// The entries of light selection.
+    lights: LightSet<'s>,
     /// Indices of the delta lights (point, spot, directional) whose forward glow is sampled.
     glow_lights: Vec<usize>,
     /// Whether the sun's refracted beam is sampled too.
@@ -422,8 +425,6 @@ pub struct Integrator<'s> {
     /// The medium's σ_a and σ_s, prepared for the per-path lookups.
     sigma_a: SpectrumLookup,
     sigma_s: SpectrumLookup,
-    /// The spectra of the first [`CACHED_LIGHTS`] lights, prepared likewise.
-    light_lookups: Vec<SpectrumLookup>,
     /// How medium segments combine distance and equiangular sampling.
     medium_nee: MediumNee,
     /// Whether the equiangular interval toward a spot light is clipped to its outer cone.
@@ -456,25 +457,15 @@ pub enum MediumNee {
     },
 }
 
-/// A sampled light connection: the radiance (or intensity / r²) arriving at the shading point,
-/// its direction, distance, and the solid-angle pdf (∞ for delta lights).
-struct LightSample {
-    wi: Vec3,
-    dist: f32,
-    li: SampledSpectrum,
-    pdf: f32,
-}
-
 impl<'s> Integrator<'s> {
     /// An integrator for `scene`.
     pub fn new(scene: &'s Scene, settings: IntegratorSettings) -> Self {
-        let n = scene.light_entries();
         let angle_density = ScatterAngleDensity::new(&scene.medium.phase);
         let point_glow = PointGlowLobe::new(&angle_density);
         Self {
             scene,
             settings,
-            light_select_pdf: if n > 0 { 1.0 / n as f32 } else { 0.0 },
+            lights: LightSet::new(scene),
             glow_lights: (0..scene.lights.len()).collect(),
             medium_glow_lights: (0..scene.lights.len())
                 .filter(|&i| scene.lights[i].position().is_some())
@@ -482,12 +473,6 @@ impl<'s> Integrator<'s> {
             glow_sun: scene.sun_sky.as_ref().is_some_and(|ss| ss.sun.is_some()),
             sigma_a: SpectrumLookup::new(&scene.medium.sigma_a),
             sigma_s: SpectrumLookup::new(&scene.medium.sigma_s),
-            light_lookups: scene
-                .lights
-                .iter()
-                .take(CACHED_LIGHTS)
-                .map(|l| SpectrumLookup::new(l.spectrum()))
-                .collect(),
             medium_nee: DEFAULT_MEDIUM_NEE,
             cone_clipping: true,
             angle_density,
@@ -737,7 +722,7 @@ impl<'s> Integrator<'s> {
             sigma_s,
             sigma_t: sigma_a + sigma_s,
         };
-        let light_spectra = std::array::from_fn(|i| self.light_lookups.get(i).map_or(Vec4::ZERO, |l| l.sample(&wl)));
+        let light_spectra = self.lights.path_spectra(&wl);
         let mut ctx = PathContext {
             wl,
             coeffs,
@@ -1000,9 +985,7 @@ impl<'s> Integrator<'s> {
                 let w = if prev_pdf.is_infinite() {
                     1.0
                 } else {
-                    let cos_l = h.ng.dot(-dir).abs();
-                    let p_light = self.light_select_pdf / scene.area_lights.total_area * h.t * h.t / cos_l.max(1e-8);
-                    power_heuristic(prev_pdf, p_light)
+                    power_heuristic(prev_pdf, self.lights.area_pdf(h.t, h.ng.dot(-dir).abs()))
                 };
                 l += beta * le * w;
             }
@@ -1032,13 +1015,11 @@ impl<'s> Integrator<'s> {
         depth: u32,
         ctx: &mut PathContext,
     ) -> SampledSpectrum {
-        let scene = self.scene;
-        let n = scene.light_entries();
-        if n == 0 || depth > self.settings.max_depth {
+        if self.lights.is_empty() || depth > self.settings.max_depth {
             return Vec4::ZERO;
         }
         let last = depth >= self.settings.max_depth;
-        let pick = uniform_index(ctx.sampler.next_f32(), n);
+        let entry = self.lights.pick(ctx.sampler.next_f32());
         let equiangular_on = |a: f32, b: f32, light: Vec3| {
             PhaseEquiangular::new(
                 origin,
@@ -1050,7 +1031,7 @@ impl<'s> Integrator<'s> {
                 self.equiangular_uniform_fraction,
             )
         };
-        let equiangular = match scene.lights.get(pick) {
+        let equiangular = match self.lights.delta_light(entry) {
             Some(Light::Point { position, .. }) if self.settings.equiangular => equiangular_on(0.0, t_seg, *position),
             Some(Light::Spot {
                 position,
@@ -1080,7 +1061,7 @@ impl<'s> Integrator<'s> {
                         .as_ref()
                         .map_or(1.0, |eq| power_heuristic(p_d, eq.pdf(sp.t)));
                     let x = origin + sp.t * dir;
-                    let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                    let ld = self.light_nee_medium(entry, x, dir, last, ctx);
                     l += beta * sp.tr * coeffs.sigma_s * ld * (w / p_d);
                 }
                 if let Some(eq) = equiangular {
@@ -1090,7 +1071,7 @@ impl<'s> Integrator<'s> {
                         let tr = coeffs.transmittance(t);
                         let w = power_heuristic(p_e, density.pdf(tr));
                         let x = origin + t * dir;
-                        let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                        let ld = self.light_nee_medium(entry, x, dir, last, ctx);
                         l += beta * tr * coeffs.sigma_s * ld * (w / p_e);
                     }
                 }
@@ -1114,7 +1095,7 @@ impl<'s> Integrator<'s> {
                             let tr = coeffs.transmittance(t);
                             let p = c_e * eq.density(t) + (1.0 - c_e) * density.pdf(tr);
                             let x = origin + t * dir;
-                            let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                            let ld = self.light_nee_medium(entry, x, dir, last, ctx);
                             l += beta * tr * coeffs.sigma_s * ld * (1.0 / p);
                         }
                     }
@@ -1122,7 +1103,7 @@ impl<'s> Integrator<'s> {
                     let p_e = equiangular.as_ref().map_or(0.0, |eq| eq.pdf(sp.t));
                     let p = (1.0 - c_e) * sp.pdf + c_e * p_e;
                     let x = origin + sp.t * dir;
-                    let ld = self.light_nee_medium(pick, x, dir, last, ctx);
+                    let ld = self.light_nee_medium(entry, x, dir, last, ctx);
                     l += beta * sp.tr * coeffs.sigma_s * ld * (1.0 / p);
                 }
             }
@@ -1130,22 +1111,23 @@ impl<'s> Integrator<'s> {
         l
     }
 
-    /// NEE from a medium point toward light entry `pick`: phase × incident light / selection pdf,
+    /// NEE from a medium point toward light `entry`: phase × incident light / selection pdf,
     /// MIS-weighted against phase sampling for area lights (weight 1 on the path's last vertex).
     #[inline]
     fn light_nee_medium(
         &self,
-        pick: usize,
+        entry: LightEntry,
         x: Vec3,
         dir_in: Vec3,
         last: bool,
         ctx: &mut PathContext,
     ) -> SampledSpectrum {
-        let Some(ls) = self.sample_light(pick, x, ctx) else {
+        let Some(ls) = self.lights.sample(entry, x, &mut ctx.light_query()) else {
             return Vec4::ZERO;
         };
         let phase = &self.scene.medium.phase;
         let f = phase.eval(&ctx.wl, dir_in, ls.wi);
+        let select_pdf = self.lights.select_pdf();
         let w = if ls.pdf.is_infinite() || last {
             1.0
         } else {
@@ -1154,10 +1136,10 @@ impl<'s> Integrator<'s> {
                 phase.pdf(&ctx.wl, dir_in, ls.wi),
                 self.medium_glow_pdf_sum(x, ls.wi, None),
             );
-            power_heuristic(ls.pdf * self.light_select_pdf, p_dir)
+            power_heuristic(ls.pdf * select_pdf, p_dir)
         };
         let p = if ls.pdf.is_infinite() { 1.0 } else { ls.pdf };
-        f * ls.li * (w / (p * self.light_select_pdf))
+        f * ls.li * (w / (p * select_pdf))
     }
 
     /// NEE from a diffuse surface point: (1/π) cos × incident light / pdf (the caller multiplies by ρ).
@@ -1168,13 +1150,12 @@ impl<'s> Integrator<'s> {
         last: bool,
         ctx: &mut PathContext,
     ) -> SampledSpectrum {
-        let n = self.scene.light_entries();
-        if n == 0 {
+        if self.lights.is_empty() {
             return Vec4::ZERO;
         }
-        let pick = uniform_index(ctx.sampler.next_f32(), n);
+        let entry = self.lights.pick(ctx.sampler.next_f32());
         let x = h.p + h.ng * ray_epsilon(h.p);
-        let Some(ls) = self.sample_light(pick, x, ctx) else {
+        let Some(ls) = self.lights.sample(entry, x, &mut ctx.light_query()) else {
             return Vec4::ZERO;
         };
         if ls.wi.dot(h.ng) <= 0.0 {
@@ -1182,140 +1163,15 @@ impl<'s> Integrator<'s> {
         }
         let cos = ls.wi.dot(h.ns).max(0.0);
         let bsdf_pdf = sampling.pdf(h.ns, ls.wi);
+        let select_pdf = self.lights.select_pdf();
         let w = if ls.pdf.is_infinite() || last {
             1.0
         } else {
             // The light's pdf includes its selection probability, as the emitter-hit weight does.
-            power_heuristic(ls.pdf * self.light_select_pdf, bsdf_pdf)
+            power_heuristic(ls.pdf * select_pdf, bsdf_pdf)
         };
         let p = if ls.pdf.is_infinite() { 1.0 } else { ls.pdf };
-        ls.li * (cos / std::f32::consts::PI * w / (p * self.light_select_pdf))
-    }
-
-    #[inline]
-    fn light_spectrum(&self, i: usize, light: &Light, ctx: &PathContext) -> SampledSpectrum {
-        if i < CACHED_LIGHTS {
-            ctx.light_spectra[i]
-        } else {
-            light.spectrum().sample(&ctx.wl)
-        }
-    }
-
-    /// The sun (`entry` 0) or the sky (1) from `x` under the surface: a delta-like sample (pdf ∞,
-    /// the sky's radiance already divided by its direction pdf), shadowed and attenuated.
-    fn sample_sun_sky(
-        &self,
-        ss: &crate::sun::SunSky,
-        entry: usize,
-        x: Vec3,
-        ctx: &mut PathContext,
-    ) -> Option<LightSample> {
-        let s = if entry == 0 {
-            ss.sun_sample(x, &ctx.wl)?
-        } else {
-            ss.sky_sample(x, &ctx.wl, ctx.sampler.next_2d())?
-        };
-        if s.li.max_element() <= 0.0 {
-            return None;
-        }
-        ctx.rays.set(ctx.rays.get() + 1);
-        if self.scene.geometry.occluded(x, s.wi, ray_epsilon(x), s.dist) {
-            return None;
-        }
-        let t = if ctx.in_clear {
-            Vec4::ONE
-        } else {
-            ctx.coeffs.transmittance(s.dist)
-        };
-        Some(LightSample {
-            wi: s.wi,
-            dist: s.dist,
-            li: s.li * t,
-            pdf: f32::INFINITY,
-        })
-    }
-
-    /// Samples light entry `pick` from `x`: direction, distance, unoccluded and attenuated
-    /// incident radiance (or I/r² and E for delta lights) and pdf. `None` if occluded or dark.
-    fn sample_light(&self, pick: usize, x: Vec3, ctx: &mut PathContext) -> Option<LightSample> {
-        let scene = self.scene;
-        let in_medium = !ctx.in_clear;
-        if let Some(ss) = &scene.sun_sky {
-            let base = scene.lights.len() + usize::from(!scene.area_lights.triangles.is_empty());
-            if pick >= base {
-                return self.sample_sun_sky(ss, pick - base, x, ctx);
-            }
-        }
-        let sample = match scene.lights.get(pick) {
-            Some(light @ (Light::Point { position, .. } | Light::Spot { position, .. })) => {
-                let d = *position - x;
-                let dist = d.length();
-                let wi = d / dist;
-                let i = light.scalar_emission(-wi);
-                if !(i > 0.0) {
-                    return None;
-                }
-                LightSample {
-                    wi,
-                    dist,
-                    li: self.light_spectrum(pick, light, ctx) * (i / (dist * dist)),
-                    pdf: f32::INFINITY,
-                }
-            }
-            Some(light @ Light::Directional { direction, .. }) => {
-                let wi = -*direction;
-                let dist = scene.medium.exit_distance(x, wi);
-                LightSample {
-                    wi,
-                    dist,
-                    li: self.light_spectrum(pick, light, ctx) * light.scalar_emission(wi),
-                    pdf: f32::INFINITY,
-                }
-            }
-            None => {
-                let al = &scene.area_lights;
-                let u = ctx.sampler.next_f32() * al.total_area;
-                let k = al.cdf.partition_point(|&c| c < u).min(al.triangles.len() - 1);
-                let (mesh, tri) = al.triangles[k];
-                let [a, b, c] = scene.triangle(mesh, tri);
-                let uv = ctx.sampler.next_2d();
-                let su = uv.x.sqrt();
-                let p = a * (1.0 - su) + b * (su * (1.0 - uv.y)) + c * (su * uv.y);
-                let ng = (b - a).cross(c - a).normalize();
-                let d = p - x;
-                let dist = d.length();
-                let wi = d / dist;
-                let cos_l = -ng.dot(wi);
-                let e = &scene.emissions[scene.geometry.meshes[mesh as usize].emission?];
-                if !(cos_l > 0.0 || e.two_sided) || cos_l == 0.0 {
-                    return None;
-                }
-                let pdf = dist * dist / (cos_l.abs() * al.total_area);
-                LightSample {
-                    wi,
-                    dist: dist * (1.0 - 1e-4),
-                    li: e.spectrum.sample(&ctx.wl) * e.radiance,
-                    pdf,
-                }
-            }
-        };
-        if in_medium && !sample.dist.is_finite() && ctx.coeffs.sigma_t.max_element() > 0.0 {
-            return None;
-        }
-        ctx.rays.set(ctx.rays.get() + 1);
-        let eps = ray_epsilon(x);
-        if scene.geometry.occluded(x, sample.wi, eps, sample.dist) {
-            return None;
-        }
-        let t = if in_medium {
-            ctx.coeffs.transmittance(sample.dist)
-        } else {
-            Vec4::ONE
-        };
-        Some(LightSample {
-            li: sample.li * t,
-            ..sample
-        })
+        ls.li * (cos / std::f32::consts::PI * w / (p * select_pdf))
     }
 }
 

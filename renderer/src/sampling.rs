@@ -223,6 +223,17 @@ pub(crate) fn atan(x: f32) -> f32 {
     (base + p).copysign(x)
 }
 
+/// A uniform choice among `n` ≥ 1 from u ∈ [0, 1): ⌊u n⌋ clamped to n − 1, which is 0 for n = 1
+/// without the arithmetic (the caller still draws u, so the random stream is the same).
+#[inline(always)]
+pub fn uniform_index(u: f32, n: usize) -> usize {
+    if n == 1 {
+        0
+    } else {
+        ((u * n as f32) as usize).min(n - 1)
+    }
+}
+
 /// Veach's power heuristic (β = 2) weight of a sample of pdf `f` against one of pdf `g`.
 #[inline]
 pub fn power_heuristic(f: f32, g: f32) -> f32 {

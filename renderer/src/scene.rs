@@ -33,7 +33,8 @@ pub struct Scene {
     pub trajectory: Trajectory,
     /// The sensor, if the stored image is to be simulated.
     pub sensor: Option<Sensor>,
-    /// Sun, sky and sea surface above the water (two more light entries: the sun, then the sky).
+    /// Sun, sky and sea surface above the water (two more entries of the
+    /// [`crate::light::sampling::LightSet`]: the sun, then the sky).
     pub sun_sky: Option<crate::sun::SunSky>,
 }
 
@@ -78,14 +79,6 @@ impl Scene {
             sensor: None,
             sun_sky: None,
         }
-    }
-
-    /// Number of entries light selection chooses among: each delta light, all area lights as one,
-    /// and the sun and the sky when there is a [`crate::sun::SunSky`].
-    pub fn light_entries(&self) -> usize {
-        self.lights.len()
-            + usize::from(!self.area_lights.triangles.is_empty())
-            + 2 * usize::from(self.sun_sky.is_some())
     }
 
     /// The vertices of triangle `tri` of mesh `mesh`.

@@ -10,7 +10,7 @@
 //!
 //! # How it enters the integrator (and why I = D + B and D = J·t still hold)
 //! The sun and the sky are two more light entries of next-event estimation
-//! ([`crate::scene::Scene::light_entries`]), used at diffuse surface vertices and at scattering
+//! ([`crate::light::sampling::LightSet`]), used at diffuse surface vertices and at scattering
 //! points in the water exactly like the other lights, so they feed D (through J) and B by the same
 //! estimator; nothing is added after the split.
 //! - Sun: incident radiance E⊥ S(λ) E_beam(x) along the refracted beam, times the Beer–Lambert

@@ -8,6 +8,11 @@
 //!
 //! [`cone_interval`] gives the part of a ray segment inside a spot's outer cone (where it can be
 //! lit at all), to which the integrator restricts equiangular sampling.
+//!
+//! [`sampling`]: the scene's light set for next-event estimation, the uniform choice of one of
+//! its entries, and the sample of each kind of light from a shading point.
+
+pub mod sampling;
 
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
