@@ -30,26 +30,19 @@
 //! `uniform_fraction` θ is drawn uniformly as in plain equiangular sampling, and the density is the
 //! mixture's. A fraction of 1 is plain equiangular sampling.
 //!
-//! The same integral says from which directions a diffuse surface at x, at distance R from the
-//! light, receives the light's forward-scattered glow. A ray from x at angle ψ to the direction
-//! of the light passes it at D = R sin ψ, and θ runs from ψ (at x) to π, so without attenuation
-//!
-//!   L_glow(ψ) = σ_s I Q(ψ) / (R sin ψ),  Q(ψ) = ∫_ψ^π p(θ) dθ,
-//!
-//! singular like 1/ψ toward the light, and more so where the phase function is peaked.
-//! [`PointGlowLobe`] samples directions with a solid-angle density ∝ Q(ψ)/sin ψ (a density ∝ Q(ψ)
-//! in ψ), so that L_glow/pdf is bounded by 1/R; the integrator mixes it with cosine sampling at
-//! diffuse vertices in scattering water and with phase sampling at medium vertices.
+//! The same change of variables gives the shape of a point light's forward-scattered glow seen
+//! from a point, which the integrator samples at diffuse and medium vertices on this module's
+//! cells ([`crate::integrator::glow::PointGlowLobe`]).
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
-use crate::phase::{PhaseFunction, PolarSample, ScatterAngle, direction_around_polar};
+use crate::phase::{PhaseFunction, ScatterAngle};
 use crate::sampling::atan;
 
 /// Cells of [`ScatterAngleDensity`].
-const CELLS: usize = 2048;
+pub(crate) const CELLS: usize = 2048;
 
 /// The default probability of the uniform (plain equiangular) component.
 pub const DEFAULT_UNIFORM_FRACTION: f32 = 0.25;
@@ -60,9 +53,9 @@ pub const DEFAULT_UNIFORM_FRACTION: f32 = 0.25;
 #[derive(Clone, Debug)]
 pub struct ScatterAngleDensity {
     /// The mean of p(θ) over each cell.
-    q: Vec<f32>,
+    pub(crate) q: Vec<f32>,
     /// ∫₀^{θ_k} q dθ at each cell edge (K + 1 values).
-    cdf: Vec<f64>,
+    pub(crate) cdf: Vec<f64>,
     /// Where the search of [`Self::invert`] starts: for G equal steps c_g = g · cdf_K / G of the
     /// integral, the number of edges with cdf ≤ c_g (G + 1 values; empty if the cdf is not finite
     /// and non-decreasing).
@@ -76,14 +69,14 @@ const GUIDE_STEPS: usize = 1024;
 
 /// θ at cell edge `k`.
 #[inline]
-fn edge(k: usize) -> f64 {
+pub(crate) fn edge(k: usize) -> f64 {
     let s = k as f64 / CELLS as f64;
     std::f64::consts::PI * s * s
 }
 
 /// The cell holding θ.
 #[inline]
-fn cell(theta: f32) -> usize {
+pub(crate) fn cell(theta: f32) -> usize {
     // The scaled root is never NaN or negative (max maps NaN to 0), so the saturating i32
     // conversion gives the same index as one to usize, in fewer instructions.
     (((theta * (1.0 / PI)).max(0.0).sqrt() * CELLS as f32) as i32).min(CELLS as i32 - 1) as usize
@@ -133,7 +126,7 @@ fn cell_thresholds() -> &'static [f32] {
 /// cases agree with `atan2f` within the bound: x = ±0 gives π/2, y = 0 gives 0 or π, an
 /// overflowing y/x π/2, an underflowing one 0 or π.
 #[inline]
-fn angle_cell(y: f32, x: f32) -> usize {
+pub(crate) fn angle_cell(y: f32, x: f32) -> usize {
     let a = angle_estimate(y, x);
     let e = ANGLE_ESTIMATE_TOLERANCE * a + 1e-12;
     let k = cell(a);
@@ -193,7 +186,7 @@ impl ScatterAngleDensity {
     }
 
     /// The density of cell means `q` with running integral `cdf`, and its search guide.
-    fn from_cells(q: Vec<f32>, cdf: Vec<f64>) -> Self {
+    pub(crate) fn from_cells(q: Vec<f32>, cdf: Vec<f64>) -> Self {
         let total = cdf[CELLS];
         let sorted = cdf.iter().all(|c| c.is_finite()) && cdf.windows(2).all(|w| w[0] <= w[1]);
         let (guide, guide_scale) = if sorted && total > 0.0 {
@@ -251,7 +244,7 @@ impl ScatterAngleDensity {
 
     /// [`Self::invert`] in f64, with the cell the angle lies in.
     #[inline]
-    fn invert_in_cell(&self, c: f64) -> (usize, f64) {
+    pub(crate) fn invert_in_cell(&self, c: f64) -> (usize, f64) {
         let k = self.partition(c).clamp(1, CELLS) - 1;
         let (lo, hi) = (edge(k), edge(k + 1));
         let q = f64::from(self.q[k]);
@@ -390,91 +383,6 @@ impl<'a> PhaseEquiangular<'a> {
     }
 }
 
-/// The cells of [`PointGlowLobe`] that end within this angle of the light (rad) get no samples.
-/// A ray that passes a lamp R away at angle ψ misses it by R ψ, which f32 geometry does not resolve
-/// below about 10⁻⁵ R; such a ray runs into the 1/r² singularity at the lamp with no equiangular
-/// sample to share it (Fournier–Forand puts about 6 % of a lamp's glow there, which was sampled
-/// into contributions of 10⁹). Those directions are left to the cosine or phase strategy of the
-/// mixture, as before the lobe existed.
-pub const GLOW_MIN_ANGLE: f64 = 1e-5;
-
-/// Directions around the direction toward a point light with a solid-angle density ∝ Q(ψ)/sin ψ,
-/// Q(ψ) = ∫_ψ^π p(θ) dθ: the shape of the light's forward-scattered glow seen from a point (module
-/// doc), zero within [`GLOW_MIN_ANGLE`] of the axis. Piecewise constant in ψ on the cells of
-/// [`ScatterAngleDensity`].
-#[derive(Clone, Debug)]
-pub struct PointGlowLobe {
-    /// The density in ψ: the mean of Q over each cell divided by ∫₀^π Q dψ, and its running
-    /// integral from 0 to 1.
-    psi: ScatterAngleDensity,
-}
-
-impl PointGlowLobe {
-    /// The lobe of the phase function whose angular density is `density`.
-    pub fn new(density: &ScatterAngleDensity) -> Self {
-        let total = density.cdf[CELLS];
-        // Q at the cell edges, and its exact cell means (Q is linear within a cell).
-        let q_edge = |k: usize| total - density.cdf[k];
-        let mut g = Vec::with_capacity(CELLS);
-        let mut cdf = Vec::with_capacity(CELLS + 1);
-        cdf.push(0.0);
-        for k in 0..CELLS {
-            let mean = if edge(k + 1) <= GLOW_MIN_ANGLE {
-                0.0
-            } else {
-                0.5 * (q_edge(k) + q_edge(k + 1))
-            };
-            g.push(mean);
-            cdf.push(cdf[k] + mean * (edge(k + 1) - edge(k)));
-        }
-        let z = cdf[CELLS];
-        Self {
-            psi: ScatterAngleDensity::from_cells(
-                g.iter().map(|&v| (v / z) as f32).collect(),
-                cdf.iter().map(|&v| v / z).collect(),
-            ),
-        }
-    }
-
-    /// A direction about the unit `axis` from u ∈ [0, 1)², and its pdf (from the sampled angle,
-    /// which is more precise than [`Self::pdf`] of the direction within 10⁻⁶ rad of the axis).
-    #[inline]
-    pub fn sample(&self, axis: Vec3, u: Vec2) -> (Vec3, f32) {
-        let (k, psi) = self.psi.invert_in_cell(f64::from(u.x));
-        let (sin, cos) = psi.sin_cos();
-        let wi = direction_around_polar(
-            axis,
-            PolarSample {
-                cos: cos as f32,
-                sin: sin as f32,
-            },
-            u.y,
-        );
-        (wi, self.cell_pdf(k, sin as f32))
-    }
-
-    /// The solid-angle pdf of `wi` (unit) about the unit `axis`.
-    #[inline]
-    pub fn pdf(&self, axis: Vec3, wi: Vec3) -> f32 {
-        // sin ψ = |axis × wi| and ψ = atan2(sin, cos): precise both near 0 and near π.
-        // The density only needs the cell of ψ ([`angle_cell`], the same as `pdf_at`'s).
-        let sin = axis.cross(wi).length();
-        self.cell_pdf(angle_cell(sin, axis.dot(wi)), sin)
-    }
-
-    /// The solid-angle pdf of a direction in angle cell `k`, given sin ψ: q_k / (2π sin ψ).
-    #[inline]
-    fn cell_pdf(&self, k: usize, sin_psi: f32) -> f32 {
-        self.psi.q[k] / (2.0 * PI * sin_psi.max(1e-12))
-    }
-
-    /// The solid-angle pdf at angle `psi` from the axis, given sin ψ.
-    #[inline]
-    pub fn pdf_at(&self, psi: f32, sin_psi: f32) -> f32 {
-        self.cell_pdf(cell(psi), sin_psi)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -516,9 +424,9 @@ mod tests {
     fn the_guided_search_is_the_full_search() {
         let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
         let table = ScatterAngleDensity::new(&PhaseFunction::FournierForand(ff));
-        let lobe = PointGlowLobe::new(&table);
+        let lobe = crate::integrator::glow::PointGlowLobe::new(&table);
         let mut s = crate::rng::Sampler::new(4, 0, 0);
-        for t in [&table, &lobe.psi] {
+        for t in [&table, lobe.angle_density()] {
             assert!(!t.guide.is_empty());
             let total = t.cdf[CELLS];
             let mut cs: Vec<f64> = vec![-1.0, 0.0, total, 2.0 * total, f64::NAN, f64::INFINITY];
@@ -673,86 +581,5 @@ mod tests {
             "largest relative difference {worst:e}"
         );
         assert!(decided > 200_000 * 9 / 10, "{decided} of {} decided", pairs.len());
-    }
-
-    /// The glow lobe's samples follow its pdf: chi-square over 64 bins regular in √(ψ/π) (which
-    /// resolves the peak) × 4 in azimuth, 256 000 samples, the expected counts by the midpoint
-    /// rule of the pdf in f64 angles on 1000 sub-cells a bin; and the pdf integrates to 1 over
-    /// the sphere; [`crate::testing::assert_chi_square`] (p > 10⁻³). The shared
-    /// `chi_square_sphere` bins uniformly in cos ψ, which puts the lobe's peak in one bin.
-    #[test]
-    fn the_glow_lobe_samples_its_pdf() {
-        let ff = FournierForand::from_backscatter_fraction(0.0183).unwrap();
-        for phase in [
-            PhaseFunction::FournierForand(ff),
-            PhaseFunction::HenyeyGreenstein { g: 0.8 },
-            PhaseFunction::Isotropic,
-        ] {
-            let lobe = PointGlowLobe::new(&ScatterAngleDensity::new(&phase));
-            let axis = Vec3::new(0.3, -0.5, 0.81).normalize();
-            let frame = crate::sampling::Frame::from_normal(axis);
-            let (nb, na) = (64usize, 4usize);
-            let n = 256_000;
-            let mut counts = vec![0usize; nb * na];
-            let mut rng = crate::rng::Sampler::new(3, 0, 0);
-            for _ in 0..n {
-                let (w, pdf) = lobe.sample(axis, rng.next_2d());
-                assert!((w.length() - 1.0).abs() < 1e-4);
-                let by_direction = lobe.pdf(axis, w);
-                let psi = ScatterAngle::between(axis, w).theta();
-                if psi > 1e-4 {
-                    // Equal up to rounding, which may move ψ across a cell edge: the direction's
-                    // pdf lies within 2 % of the range of the neighbouring cells' values.
-                    let k = cell(psi);
-                    let near = &lobe.psi.q[k.saturating_sub(1)..(k + 2).min(CELLS)];
-                    let (lo, hi) = near.iter().fold((f32::MAX, 0f32), |(a, b), &v| (a.min(v), b.max(v)));
-                    let (lo, hi) = (lo / lobe.psi.q[k], hi / lobe.psi.q[k]);
-                    let r = by_direction / pdf;
-                    assert!(r >= 0.98 * lo && r <= 1.02 * hi, "ψ = {psi}: {pdf} vs {by_direction}");
-                }
-                let psi = ScatterAngle::between(axis, w).theta();
-                let b = (((psi / PI).sqrt() * nb as f32) as usize).min(nb - 1);
-                let l = frame.to_local(w);
-                let phi = l.y.atan2(l.x) + PI;
-                let a = ((phi / (2.0 * PI) * na as f32) as usize).min(na - 1);
-                counts[b * na + a] += 1;
-            }
-            // ∫ pdf sin ψ dψ dφ per ψ bin, with the pdf at exact angles (ScatterAngle from f64).
-            let pdf_at = |psi: f64| lobe.pdf_at(psi as f32, psi.sin() as f32) as f64;
-            let sub = 1000;
-            let mut total = 0.0;
-            let mut expected = vec![0f64; nb];
-            for (b, e) in expected.iter_mut().enumerate() {
-                for i in 0..sub {
-                    let s = (b * sub + i) as f64 / (nb * sub) as f64;
-                    let s1 = (b * sub + i + 1) as f64 / (nb * sub) as f64;
-                    let (p0, p1) = (std::f64::consts::PI * s * s, std::f64::consts::PI * s1 * s1);
-                    // cos p0 − cos p1, without cancellation at tiny angles.
-                    let band = 2.0 * (0.5 * (p0 + p1)).sin() * (0.5 * (p1 - p0)).sin();
-                    *e += pdf_at(0.5 * (p0 + p1)) * 2.0 * std::f64::consts::PI * band;
-                }
-                total += *e;
-            }
-            assert!(
-                (total - 1.0).abs() < 1e-3,
-                "{}: ∫ pdf dω = {total}",
-                phase.mean_cosine()
-            );
-            let observed: Vec<f64> = counts.iter().map(|&c| c as f64).collect();
-            let expected: Vec<f64> = (0..nb * na)
-                .map(|k| expected[k / na] / total / na as f64 * n as f64)
-                .collect();
-            assert_chi_square(&observed, &expected);
-            // The pdf of a direction agrees with that of its angle down to 10⁻⁴ rad.
-            for psi in [1e-4f32, 1e-3, 0.1, 1.0, 3.0] {
-                let w = frame.to_world(Vec3::new(psi.sin(), 0.0, psi.cos()));
-                let (a, b) = (lobe.pdf(axis, w) as f64, pdf_at(psi as f64));
-                assert!(
-                    (a - b).abs() < 0.02 * b,
-                    "{}: ψ = {psi}: {a} vs {b}",
-                    phase.mean_cosine()
-                );
-            }
-        }
     }
 }
