@@ -206,7 +206,7 @@ impl ScatterAngleDensity {
     }
 
     /// `self.cdf.partition_point(|&x| x <= c)` (the number of edges with cdf ≤ c), searching only
-    /// between two guide entries when they bracket it (cdf[lo − 1] ≤ c < cdf[hi]: the cdf does
+    /// between two guide entries when they bracket it (cdf\[lo − 1\] ≤ c < cdf\[hi\]: the cdf does
     /// not decrease, so the partition point lies in [lo, hi]), else the whole table.
     #[inline]
     fn partition(&self, c: f64) -> usize {

@@ -20,7 +20,7 @@
 //! - [`PointGlowLobe`] draws directions about the direction toward a point or spot light with a
 //!   solid-angle density ∝ Q(ψ)/sin ψ, so that L_glow/pdf is bounded by 1/R.
 //! - At a diffuse vertex in scattering water the bounce comes from a one-sample mixture
-//!   ([`DiffuseSampling`]; Veach 1997 §9.2.4): with probability 1 − q cosine-weighted, with
+//!   (`DiffuseSampling`; Veach 1997 §9.2.4): with probability 1 − q cosine-weighted, with
 //!   probability q = [`GLOW_LOBE_PROBABILITY`] from the lobe of one glow light chosen uniformly
 //!   (the point-light lobe for point and spot lights, a Henyey–Greenstein lobe of g =
 //!   [`GLOW_LOBE_G`] for directional lights and the sun's refracted beam). The weight is
@@ -29,7 +29,7 @@
 //!   was drawn. p_mix is also the BSDF density in the MIS of area-light hits.
 //! - At a medium vertex the new direction comes from the phase function, or with probability
 //!   [`MEDIUM_GLOW_PROBABILITY`] from the lobe of a point or spot light chosen uniformly
-//!   ([`Integrator::sample_medium_direction`]), weighted by the phase function over the
+//!   (`Integrator::sample_medium_direction`), weighted by the phase function over the
 //!   mixture's marginal density, which NEE toward area lights uses as its phase-sampling density.
 //!
 //! Each drawn direction's p_mix / (cosine or phase density) enters Russian roulette as the factor

@@ -1,11 +1,11 @@
 //! Next-event estimation on medium segments: single scattering toward the lights along every
 //! segment a path traces through scattering water, and its splitting near lamps.
 //!
-//! On a segment [0, t_seg) of the ray o + t ω, [`Integrator::scatter_nee`] picks one light entry
-//! ([`crate::light::LightSet`]) and estimates ∫ T(t) σ_s L_s(t) dt toward it at the
+//! On a segment [0, t_seg) of the ray o + t ω, `Integrator::scatter_nee` picks one light entry
+//! ([`crate::light::sampling::LightSet`]) and estimates ∫ T(t) σ_s L_s(t) dt toward it at the
 //! distance-sampled scattering point (the truncated exponential of the camera segment, free
-//! flight on later ones: [`DistanceDensity`]) and, for a point or spot light, at an equiangular
-//! point drawn with [`crate::phase_equiangular::PhaseEquiangular`] (Kulla & Fajardo 2012, the
+//! flight on later ones) and, for a point or spot light, at an equiangular point drawn with
+//! [`crate::phase_equiangular::PhaseEquiangular`] (Kulla & Fajardo 2012, the
 //! angle drawn uniformly with probability [`crate::phase_equiangular::DEFAULT_UNIFORM_FRACTION`]
 //! and else from the phase function, whose density ∝ p(θ)/r² also cancels the forward peak of
 //! water's particle phase functions toward a lamp ahead of the segment). [`MediumNee`] says how

@@ -1,8 +1,10 @@
-//! Volumetric path tracing of the radiative transfer equation with exact ground-truth layers.
+//! Volumetric path tracing of the radiative transfer equation, with exact ground-truth layers.
 //!
-//! Estimator (Veach 1997; Novák et al. 2018, "Monte Carlo Methods for Volumetric Light
-//! Transport Simulation", CGF 37(2)): along each camera ray to its first surface at distance
-//! t_s, the radiance arriving at the camera splits exactly into
+//! The integrator computes the radiance that reaches the camera through homogeneous, chromatic
+//! water (absorption σ_a, scattering σ_s and a phase function, all per wavelength) from point,
+//! spot and directional lights, emissive surfaces, and the sun and sky above a sea surface
+//! ([`crate::sun`]), reflected by diffuse surfaces and refracted by clear dielectrics. Along
+//! each camera ray to its first surface at distance t_s, the radiance splits exactly into
 //!
 //! ```text
 //! L = T(t_s) L_o(x_s)  +  ∫₀^{t_s} T(t) σ_s L_s(t) dt          T(t) = exp(−σ_t t)
@@ -10,99 +12,89 @@
 //! ```
 //!
 //! with L_o the radiance leaving the surface toward the camera (the clean image J) and L_s the
-//! in-scattered radiance. Turbid estimates both terms on every camera sample ("splitting" the
-//! first segment): D = T(t_s)·J holds per sample and per wavelength, and B is sampled with a
-//! distance drawn in [0, t_s) from the truncated exponential of σ_t. Every later segment uses
-//! free-flight sampling. In chromatic water σ_t differs per wavelength: distances are drawn at
-//! one of the four wavelengths and weighted by the balance heuristic over all four (the one-sample
-//! spectral MIS of Wilkie et al. 2014, as in pbrt-v4's volumetric path tracer), which is unbiased
-//! at every wavelength.
+//! in-scattered radiance (Veach 1997; Novák et al. 2018, "Monte Carlo Methods for Volumetric
+//! Light Transport Simulation", CGF 37(2)). [`Integrator::camera_sample`] estimates both terms on
+//! every camera sample, splitting the first segment: D = T(t_s)·J holds per sample and per
+//! wavelength, and B is sampled with a distance drawn in [0, t_s) from the truncated exponential
+//! of σ_t. Every later segment uses free-flight sampling. In chromatic water σ_t differs per
+//! wavelength: distances are drawn at one of the four wavelengths and weighted by the balance
+//! heuristic over all four (the one-sample spectral MIS of Wilkie et al. 2014, as in pbrt-v4's
+//! volumetric path tracer), which is unbiased at every wavelength.
 //!
-//! Lighting: next-event estimation toward a light chosen uniformly, combined by the power
-//! heuristic with BSDF/phase sampling for area lights. In the medium, single scattering from
-//! point and spot lights — the backscatter that dominates underwater images with artificial
-//! light — is also sampled equiangularly (Kulla & Fajardo 2012) on every segment, and combined
-//! with the distance-sampled estimate by the power heuristic ([`MediumNee::Both`], the default).
-//! Toward a spot light the equiangular density is restricted to the part of the segment inside
-//! the light's outer cone ([`crate::light::cone_interval`], renormalised there, 0 outside, and the
-//! same density enters both MIS weights), since the light is dark elsewhere; a segment that misses
-//! the cone gets no NEE toward that spot at all. On `tools/mitsuba/scenes/bench-spot.toml` (a
-//! hard-edged 22° spot) this halves the RMSE of a 16-spp render (0.117 → 0.066) at 0.7 % fewer
-//! instructions per path. One-sample MIS between the two strategies
-//! ([`MediumNee::OneSample`]: one shadow ray instead of two, 10 % fewer instructions) has the same
-//! expectation but lost at equal time on both spot scenes (figures in `tools/mitsuba/README.md`),
-//! so it is an option only. The equiangular angle is drawn uniformly (Kulla & Fajardo) with
-//! probability 1/4 and else from the phase function ([`crate::phase_equiangular`]), whose
-//! density ∝ p(θ)/r² also cancels the forward peak of water's particle phase functions toward a
-//! lamp ahead of the segment.
+//! # The path loop
 //!
-//! Forward glow: in a forward-scattering medium a diffuse surface is lit not only by a point,
-//! spot or directional light itself but by the light's forward-scattered halo, which arrives
-//! from directions within a few degrees of the light. Cosine sampling rarely finds those
-//! directions and the phase function there is large (HG g = 0.9 peaks at 190× its mean), so
-//! these surface → medium → light paths are the fireflies of underwater renders. At a diffuse
-//! vertex in scattering water the bounce direction is therefore drawn from a one-sample mixture
-//! (Veach 1997 §9.2.4, balance heuristic): with probability 1 − q cosine-weighted, with
-//! probability q from a lobe about the direction toward one delta light chosen uniformly; the
-//! path weight is f cos / p_mix, p_mix the marginal density over that choice (the cosine density
-//! mixed with the mean of every light's lobe), so the estimator stays unbiased for any lobe and
-//! each lamp's glow is sampled with a bounded weight whichever lobe was drawn; p_mix is also the
-//! BSDF pdf in the MIS of area-light hits. (With the chosen lobe's density alone, a cosine-sampled
-//! ray passing the other lamp of a two-lamp rig carried its glow at the cosine density: in the
-//! default `spot-seafloor.toml` at 64 spp that made 2.2 % of pixels twice their 5 × 5 median,
-//! 1.0 % with the marginal.) For point and spot lights the lobe has the glow's
-//! own shape, a density ∝ Q(ψ)/sin ψ with Q(ψ) = ∫_ψ^π p dθ ([`PointGlowLobe`]): the glow is
-//! singular like 1/ψ toward the lamp, and with Fournier–Forand particles most of it lies within a
-//! milliradian. For directional lights and the sun it is a Henyey–Greenstein lobe (g =
-//! [`GLOW_LOBE_G`]). The same glow reaches medium vertices, whose phase-sampled directions know
-//! nothing of the lamp: there the new direction comes from a one-sample mixture of the phase
-//! function and the point-light lobe (probability [`MEDIUM_GLOW_PROBABILITY`]), weighted p / p_mix.
-//! In the demo's colorchecker-ranges frames (Jerlov presets with FF particles, a lamp on the
-//! camera, 32 spp) the lobes and the phase-weighted equiangular sampling together took the
-//! brightest pixel of `direct` and `backscatter` over the 12 frames from 4660 to 155, and the
-//! 99.9th percentile of `backscatter` in the worst frame from 7.7 to 4.9
-//! (`tools/mitsuba/exr_stats.py` on the frames before and after).
+//! `radiance_from` continues a path from its first vertex in one loop, in the manner of pbrt-v4's
+//! `VolPathIntegrator::Li`: scatter at the vertex (next-event estimation and a new direction),
+//! Russian roulette, trace the next segment, scatter in the water on it or pass through, then the
+//! water surface from below or the next surface and its emission. Each kind of vertex scatters
+//! in a helper of its own (`scatter`, [`medium_nee`]):
 //!
-//! Russian roulette after `rr_depth` vertices survives with q = min(0.95, max β · g), where g is
-//! the product over the path's vertices of (the density its direction was drawn with) / (the
-//! density of plain cosine or phase sampling): 1 in scenes without glow lobes, which are scenes
-//! with no point, spot or directional light and no sun. A lobe-drawn direction toward a light has a
-//! small β *because* the glow it will collect is large; roulette on the throughput alone (pbrt-v4
-//! and Mitsuba use β · η²) ended most such paths and multiplied the survivors' large contributions
-//! by 1/β. With g the survival is that of the same path without the lobes, as in adjoint-driven
-//! roulette (Vorba & Křivánek 2016, survival ∝ throughput × expected radiance) with the lobes'
-//! density ratio standing in for the radiance. 32-spp RMSE at `rr_depth` 4 against a 512-spp
-//! render without roulette (128 × 96): harbour preset 3.11 → 0.57, coastal 1.07 → 0.36,
-//! `spot-seafloor.toml` 0.288 → 0.097, `tools/mitsuba/scenes/bench-spot.toml` (256 × 192, its
-//! `rr_depth` 3) 0.026 → 0.0072, at 0–15 % more time. Even so, roulette on paths of a few vertices
-//! costs more variance than time it saves in lamp-lit water, and the scene files' default
-//! `rr_depth` is the default `max_depth`, 8 (measurements in [`crate::description`]).
+//! - Diffuse surface: NEE toward one light, then a bounce from the cosine / glow-lobe mixture.
+//! - Dielectric: reflection or refraction, chosen in proportion to Fresnel (radiance scaled by
+//!   1/η² across the interface).
+//! - Medium vertex: a new direction from the phase / glow-lobe mixture; the NEE of a medium point
+//!   is taken with the segment it lies on.
+//! - Water surface from below: light from above for purely specular chains, and the Fresnel
+//!   reflection back into the water; [`crate::sun`] states why I = D + B and D = J·t still hold.
 //!
-//! Splitting near lamps: the in-scattered glow of a point or spot light seen from a medium point
-//! at distance R is ∝ σ_s I / R, so a medium vertex near a lamp draws its next direction, and
-//! with it the glow that segment's NEE collects, from a distribution whose spread grows as σ_s / R.
-//! In turbid water such vertices are common (lamps sit beside the camera, where paths start) and
-//! their NEE was most of the noise: in the harbour preset 90 % of the squared size of all NEE
-//! contributions came from segments starting within 0.5 m of a lamp (a census of one 32-spp
-//! render, 128 × 96, by temporary instrumentation). A medium vertex at
-//! distance R of the nearest point or spot light therefore splits the NEE of its next segment
-//! (splitting, the counterpart of Russian roulette in Arvo & Kirk 1990): it draws
-//! n = ⌊κ σ̄_s / R⌋ directions (κ = [`NEE_SPLIT_AREA`], σ̄_s the path's mean scattering
-//! coefficient, n ≤ [`MAX_NEE_SPLITS`]), traces a segment along each and adds each segment's NEE
-//! with weight 1/n; the path continues along the first, whose NEE also has weight 1/n, so the
-//! expectation is unchanged. n ∝ σ_s / R follows the size of the glow estimate (the optimal
-//! splitting factor grows as the standard deviation of what is split, at a fixed cost per
-//! split); κ was chosen from 0.5 and 0.75 m² and fixed radii of 0.5–3 m by the efficiency
-//! (RMSE² × time, 32 spp, 5 seeds, `tools/rmse_vs_reference.py`, the scenes of the paragraph
-//! above): harbour preset 1.7–1.8× (RMSE 0.57 → 0.31, the worst seed 0.67 → 0.34), coastal
-//! 1.05–1.15× (two runs), and `spot-seafloor.toml` and `bench-spot.toml` 0.97–0.98×: σ̄_s ≈ 0.44
-//! and 0.36/m there, so n > 1 only within 0.11 and 0.09 m of a lamp, the RMSE is the same and the
-//! few split segments cost 2.2 % and 3.4 % more instructions a path (callgrind, `render_pixel`).
-//! A fixed radius of 1.5 m did as well in the harbour but cost the default scene 1.3×.
+//! # Light sampling
 //!
-//! Sun, sky and sea surface ([`crate::sun`]): two more light entries of next-event estimation, and
-//! the surface as a Fresnel interface for paths that reach it from below; its module doc states why
-//! the layers' identities I = D + B and D = J·t still hold.
+//! Next-event estimation picks one entry of the scene's [`LightSet`] uniformly: each delta light,
+//! all emissive triangles as one entry, and the sun and the sky. Area lights are combined with
+//! BSDF and phase sampling by the power heuristic, the light's density including its selection
+//! probability; delta lights, the sun and the sky are sampled by NEE alone (only a purely
+//! specular chain from the camera also sees the sun and the sky through the surface). On every
+//! medium segment single scattering toward the chosen light is estimated at the distance-sampled
+//! point and, for point and spot lights, at an equiangular point drawn with a density ∝ p(θ)/r²,
+//! combined by the power heuristic and restricted to a spot's lit cone ([`medium_nee`]). This is
+//! the backscatter that dominates underwater images with artificial light.
+//!
+//! # Forward glow
+//!
+//! In a forward-scattering medium a surface is lit also by a lamp's forward-scattered halo, which
+//! arrives from directions within a few degrees of the lamp, where the phase function is large.
+//! Cosine and phase sampling rarely find those directions, so diffuse and medium vertices draw
+//! their directions from mixtures with lobes shaped like each light's glow, weighted by the
+//! mixture's marginal density ([`glow`]).
+//!
+//! # Russian roulette and splitting
+//!
+//! After `rr_depth` vertices a path survives with q = min(0.95, max β · g), where g is the
+//! product over the path's vertices of (the density its direction was drawn with) / (the density
+//! of plain cosine or phase sampling): 1 in scenes without glow lobes, which are scenes with no
+//! point, spot or directional light and no sun. A lobe-drawn direction toward a light has a small
+//! β *because* the glow it will collect is large; roulette on the throughput alone (pbrt-v4 and
+//! Mitsuba use β · η²) would end most such paths and multiply the survivors' large
+//! contributions by 1/β. With g the survival is that of the same path without the lobes, as in
+//! adjoint-driven roulette (Vorba & Křivánek 2016, survival ∝ throughput × expected radiance),
+//! the lobes' density ratio standing in for the radiance. Roulette on paths of a few vertices
+//! still costs more variance than the time it saves in lamp-lit water, so the scene files'
+//! default `rr_depth` is the default `max_depth`, 8 ([`crate::description`]).
+//!
+//! The counterpart, splitting, runs at medium vertices near a point or spot light, whose glow
+//! ∝ σ_s I / R makes their next segment's NEE noisy: such a vertex estimates that NEE on n ∝
+//! σ_s / R segments, each weighted 1/n ([`medium_nee`]).
+//!
+//! # Modules
+//!
+//! - [`glow`]: the glow lobes and the direction mixtures of diffuse and medium vertices.
+//! - [`medium_nee`]: NEE on medium segments (distance-sampled and equiangular) and its splitting.
+//! - `scatter`: the per-vertex scattering of the path loop and the NEE at diffuse surfaces.
+//! - [`crate::light::sampling`]: the light set, light selection and the sample of each kind of
+//!   light.
+//! - [`crate::phase_equiangular`]: phase-weighted equiangular distances and the angle tables.
+//!
+//! # Settings
+//!
+//! | setting | meaning |
+//! |---|---|
+//! | [`IntegratorSettings::max_depth`] | the most scattering vertices (surface or medium) on a path; 1 is single scattering |
+//! | [`IntegratorSettings::rr_depth`] | the vertices after which Russian roulette starts |
+//! | [`IntegratorSettings::equiangular`] | whether medium NEE toward point and spot lights also samples equiangularly |
+//!
+//! The builders `with_*` and `without_*` change a strategy without changing the expectation, for
+//! tests and benchmarks. The measurements that chose each strategy and its parameters are in
+//! `docs/measurements.md`.
 
 pub mod glow;
 pub mod medium_nee;

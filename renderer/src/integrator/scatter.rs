@@ -35,9 +35,9 @@ pub(super) struct PathState {
     pub l: SampledSpectrum,
     /// The throughput β.
     pub beta: SampledSpectrum,
-    /// g of the integrator's module doc: Π over the vertices of (the density a direction was drawn with) /
-    /// (the density of plain cosine or phase sampling), what the glow lobes took out of β in
-    /// anticipation of a light's glow, given back to Russian roulette.
+    /// g of the integrator's module doc: Π over the vertices of (the density a direction was
+    /// drawn with) / (the density of plain cosine or phase sampling), what the glow lobes took out
+    /// of β in anticipation of a light's glow, given back to Russian roulette.
     pub guide: f32,
     /// The weight of the next segment's NEE: 1/n after a vertex that split it n ways.
     pub nee_share: f32,
@@ -56,9 +56,9 @@ impl PathState {
     }
 
     /// Russian roulette on the throughput the path would have had without the glow lobes, β · g
-    /// (the integrator's module doc): survival with q = min(0.95, max β · g), the survivor's β divided by q. Any q
-    /// in (0, 1] that depends only on the path so far keeps the estimate unbiased. A NaN (β = 0
-    /// with g = ∞) ends the path before `min` could hide it.
+    /// (the integrator's module doc): survival with q = min(0.95, max β · g), the survivor's β
+    /// divided by q. Any q in (0, 1] that depends only on the path so far keeps the estimate
+    /// unbiased. A NaN (β = 0 with g = ∞) ends the path before `min` could hide it.
     #[inline]
     pub fn survives_roulette(&mut self, sampler: &mut Sampler) -> bool {
         let throughput = self.beta.max_element() * self.guide;

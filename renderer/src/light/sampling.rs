@@ -4,7 +4,7 @@
 //! directional), all emissive triangles as one entry, and the sun and the sky when the scene has
 //! a [`SunSky`]. Next-event estimation picks one entry uniformly ([`LightSet::pick`], selection
 //! pdf [`LightSet::select_pdf`]) and samples a connection to it from the shading point
-//! ([`LightSet::sample`]): a direction, a distance, the incident radiance attenuated by the water
+//! (`LightSet::sample`): a direction, a distance, the incident radiance attenuated by the water
 //! and tested by a shadow ray, and a solid-angle pdf (∞ for delta lights and for the sun and the
 //! sky, whose samples already carry their weight).
 
