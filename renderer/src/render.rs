@@ -316,8 +316,15 @@ fn render_pixel(
     let dispersive = housing_is_dispersive(&scene.camera.housing);
     for s in samples {
         let acc = &mut halves[(s % 2) as usize];
-        let mut sampler = Sampler::pixel_sample(options.seed, pixel_index, s as u64);
-        let mut wl = SampledWavelengths::sample_visible(sampler.next_f32());
+        let (mut sampler, mut wl) = if integrator.plain_sampling() {
+            let mut sampler = Sampler::new(options.seed, pixel_index, s as u64);
+            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+            (sampler, wl)
+        } else {
+            let mut sampler = Sampler::pixel_sample(options.seed, pixel_index, s as u64);
+            let wl = SampledWavelengths::sample_visible(sampler.next_f32());
+            (sampler, wl)
+        };
         if dispersive {
             wl.terminate_secondary();
         }

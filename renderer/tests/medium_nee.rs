@@ -229,7 +229,11 @@ fn multiple_scattering_over_a_floor_has_the_same_mean_with_every_strategy() {
                 (mean - reference_mean).abs() < tolerance,
                 "spot {k}, {name}: {mean} vs the previous estimator's {reference_mean} (4 se = {tolerance})"
             );
-            assert!(se / mean < 0.03, "spot {k}, {name}: se {se} of {mean}");
+            // The strategies without the phase-weighted angle or the cone clipping have weights
+            // with the phase function's forward peak in them: their standard error is itself
+            // noisy (2.5–7 % of the mean over random streams), so the guard on the test's
+            // resolution is 8 %; the mean is still held to 4 standard errors.
+            assert!(se / mean < 0.08, "spot {k}, {name}: se {se} of {mean}");
         }
     }
 }

@@ -188,7 +188,28 @@ impl Integrator<'_> {
             return Vec4::ZERO;
         }
         let last = depth >= self.settings.max_depth;
-        let entry = self.lights.pick(ctx.sampler.next_f32());
+        let u = ctx.sampler.next_f32();
+        let mut l = Vec4::ZERO;
+        for &entry in self.lights.nee_entries(u) {
+            l += self.scatter_nee_entry(entry, origin, dir, t_seg, density, scatter, beta, last, ctx);
+        }
+        l
+    }
+
+    /// [`Self::scatter_nee`] toward one light entry.
+    #[allow(clippy::too_many_arguments)]
+    fn scatter_nee_entry(
+        &self,
+        entry: LightEntry,
+        origin: Vec3,
+        dir: Vec3,
+        t_seg: f32,
+        density: DistanceDensity,
+        scatter: Option<ScatterPoint>,
+        beta: SampledSpectrum,
+        last: bool,
+        ctx: &mut PathContext,
+    ) -> SampledSpectrum {
         let equiangular_on = |a: f32, b: f32, light: Vec3| {
             PhaseEquiangular::new(
                 origin,

@@ -237,6 +237,8 @@ pub struct Integrator<'s> {
     /// The positions of the point and spot lights: medium vertices near one split their next
     /// segment's NEE ([`Self::nee_splits`]).
     split_lights: Vec<Vec3>,
+    /// [`Self::with_plain_sampling`].
+    plain_sampling: bool,
 }
 
 impl<'s> Integrator<'s> {
@@ -261,6 +263,7 @@ impl<'s> Integrator<'s> {
             equiangular_uniform_fraction: DEFAULT_UNIFORM_FRACTION,
             point_glow,
             split_lights: scene.lights.iter().filter_map(Light::position).collect(),
+            plain_sampling: false,
         }
     }
 
@@ -296,6 +299,23 @@ impl<'s> Integrator<'s> {
         self.medium_glow_lights.clear();
         self.glow_sun = false;
         self
+    }
+
+    /// The same integrator as it sampled before scrambled Sobol points, visible wavelengths and
+    /// NEE toward every light: independent random numbers, uniform wavelengths, one light entry
+    /// per NEE chosen uniformly. The same expectation, more variance; for tests and benchmarks.
+    pub fn with_plain_sampling(mut self) -> Self {
+        self.lights = self
+            .lights
+            .with_selection(crate::light::sampling::LightSelection::Uniform);
+        self.plain_sampling = true;
+        self
+    }
+
+    /// Whether [`Self::with_plain_sampling`] was asked for: the renderer then draws a pixel's
+    /// samples from [`Sampler::new`] with uniform wavelengths.
+    pub fn plain_sampling(&self) -> bool {
+        self.plain_sampling
     }
 
     /// The same integrator without NEE splitting at medium vertices near lamps ([`medium_nee`]):
@@ -375,7 +395,9 @@ impl<'s> Integrator<'s> {
         }
         ctx.specular_chain = false;
 
-        // Backscatter: in-scattering along [0, t_s), forced to scatter before the surface.
+        // Backscatter: in-scattering along [0, t_s), forced to scatter before the surface. Its
+        // subpath draws from the leading (Sobol) dimensions too, in a stream of its own.
+        ctx.sampler.begin_subpath(1);
         if coeffs.scatters() {
             let density = TruncatedExponential::new(coeffs.sigma_t, t_seg);
             if let Some(t) = density.sample(ctx.sampler.next_f32(), ctx.sampler.next_f32()) {

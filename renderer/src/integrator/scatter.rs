@@ -13,6 +13,7 @@ use glam::{Vec3, Vec4};
 
 use super::{Integrator, PathContext};
 use crate::accel::{SurfaceHit, ray_epsilon};
+use crate::light::sampling::LightEntry;
 use crate::material::{Material, fresnel_dielectric, reflect, refract};
 use crate::rng::Sampler;
 use crate::sampling::power_heuristic;
@@ -220,7 +221,23 @@ impl Integrator<'_> {
         if self.lights.is_empty() {
             return Vec4::ZERO;
         }
-        let entry = self.lights.pick(ctx.sampler.next_f32());
+        let u = ctx.sampler.next_f32();
+        let mut l = Vec4::ZERO;
+        for &entry in self.lights.nee_entries(u) {
+            l += self.surface_nee_entry(entry, h, sampling, last, ctx);
+        }
+        l
+    }
+
+    /// [`Self::surface_nee`] toward one light entry.
+    fn surface_nee_entry(
+        &self,
+        entry: LightEntry,
+        h: &SurfaceHit,
+        sampling: &DiffuseSampling,
+        last: bool,
+        ctx: &mut PathContext,
+    ) -> SampledSpectrum {
         let x = h.p + h.ng * ray_epsilon(h.p);
         let Some(ls) = self.lights.sample(entry, x, &mut ctx.light_query()) else {
             return Vec4::ZERO;

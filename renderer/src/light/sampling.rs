@@ -41,12 +41,29 @@ pub enum LightEntry {
     Sky,
 }
 
+/// The most entries for which every NEE samples all of them ([`LightSelection::All`]).
+pub const ALL_LIGHTS_MAX_ENTRIES: usize = 8;
+
+/// How next-event estimation chooses the entries it samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightSelection {
+    /// Every entry, each with probability 1: one shadow ray per entry, no selection noise. A
+    /// lamp pair's uniform choice made one lamp's light arrive at twice its value half the time,
+    /// and the glow a bounce was drawn toward came from the other lamp half the time.
+    All,
+    /// One entry chosen uniformly, with probability 1 / the number of entries.
+    Uniform,
+}
+
 /// The entries that light selection chooses among, uniformly, in this order: each delta light,
 /// the area lights (when there are emissive triangles), the sun and the sky (when the scene has
 /// a [`SunSky`]).
 pub struct LightSet<'s> {
     scene: &'s Scene,
     entries: Vec<LightEntry>,
+    /// How next-event estimation chooses among the entries.
+    selection: LightSelection,
+    /// The probability that an NEE samples a given entry: 1 for [`LightSelection::All`], else
     /// 1 / the number of entries (0 without any).
     select_pdf: f32,
     /// The spectra of the first [`CACHED_LIGHTS`] delta lights, prepared for per-path lookups.
@@ -95,16 +112,54 @@ impl<'s> LightSet<'s> {
             entries.extend([LightEntry::Sun, LightEntry::Sky]);
         }
         let n = entries.len();
+        let selection = if n <= ALL_LIGHTS_MAX_ENTRIES {
+            LightSelection::All
+        } else {
+            LightSelection::Uniform
+        };
         Self {
             scene,
             entries,
-            select_pdf: if n > 0 { 1.0 / n as f32 } else { 0.0 },
+            selection,
+            select_pdf: Self::select_pdf_of(selection, n),
             spectra: scene
                 .lights
                 .iter()
                 .take(CACHED_LIGHTS)
                 .map(|l| SpectrumLookup::new(l.spectrum()))
                 .collect(),
+        }
+    }
+
+    fn select_pdf_of(selection: LightSelection, n: usize) -> f32 {
+        match (selection, n) {
+            (_, 0) => 0.0,
+            (LightSelection::All, _) => 1.0,
+            (LightSelection::Uniform, n) => 1.0 / n as f32,
+        }
+    }
+
+    /// The same set with selection `selection` (default: [`LightSelection::All`] up to
+    /// [`ALL_LIGHTS_MAX_ENTRIES`] entries): the same expectation; for tests and benchmarks.
+    pub fn with_selection(mut self, selection: LightSelection) -> Self {
+        self.selection = selection;
+        self.select_pdf = Self::select_pdf_of(selection, self.entries.len());
+        self
+    }
+
+    /// How NEE chooses entries.
+    pub fn selection(&self) -> LightSelection {
+        self.selection
+    }
+
+    /// The entries one NEE samples, given a uniform u ∈ [0, 1) that is drawn either way (so the
+    /// random stream does not depend on the selection): all of them, or the one u picks.
+    #[inline]
+    pub fn nee_entries(&self, u: f32) -> &[LightEntry] {
+        match self.selection {
+            LightSelection::All => &self.entries,
+            LightSelection::Uniform if self.entries.is_empty() => &[],
+            LightSelection::Uniform => std::slice::from_ref(&self.entries[uniform_index(u, self.entries.len())]),
         }
     }
 
@@ -123,7 +178,8 @@ impl<'s> LightSet<'s> {
         self.entries.is_empty()
     }
 
-    /// The probability of choosing any one entry: 1 / [`Self::len`] (0 for an empty set).
+    /// The probability that an NEE samples any one entry: 1 when it samples all, else
+    /// 1 / [`Self::len`] (0 for an empty set).
     #[inline]
     pub fn select_pdf(&self) -> f32 {
         self.select_pdf
@@ -322,7 +378,13 @@ mod tests {
             set.entries(),
             [LightEntry::Delta(0), LightEntry::Delta(1), LightEntry::Area]
         );
+        // Three entries: every NEE samples all of them.
+        assert_eq!(set.selection(), LightSelection::All);
+        assert_eq!(set.select_pdf(), 1.0);
+        assert_eq!(set.nee_entries(0.7), set.entries());
+        let set = set.with_selection(LightSelection::Uniform);
         assert_eq!(set.select_pdf(), 1.0 / 3.0);
+        assert_eq!(set.nee_entries(0.5), [LightEntry::Delta(1)]);
         assert_eq!(set.pick(0.0), LightEntry::Delta(0));
         assert_eq!(set.pick(0.5), LightEntry::Delta(1));
         assert_eq!(set.pick(0.999_999_94), LightEntry::Area);
