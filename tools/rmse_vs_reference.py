@@ -8,7 +8,7 @@
     # of each binary; the median, min and max RMSE are printed
     python tools/rmse_vs_reference.py eval --ref /tmp/ref --spp 32 --repeats 5 SCENE.toml BINARY...
 
-Session 7 compared Russian-roulette rules with it (figures in docs/measurements.md,
+The Russian-roulette rules were compared with it (figures in docs/measurements.md,
 renderer/src/description.rs). Reads the `R,G,B` layers of the EXRs; needs numpy and OpenEXR
 (`pip install numpy OpenEXR`).
 """

@@ -1,6 +1,6 @@
 //! Sunlight-flicker removal for sequences (N. Gracias, S. Negahdaripour, L. Neumann, R. Prados,
 //! R. Garcia, "A motion compensated filtering approach to remove sunlight flicker in shallow
-//! water images", OCEANS 2008 — the issue's seed).
+//! water images", OCEANS 2008).
 //!
 //! Refracted sunlight makes moving caustics: a multiplicative, low-frequency illumination field
 //! over a static scene. For each frame k:

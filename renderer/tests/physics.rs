@@ -1,7 +1,7 @@
 //! Physics validation of the integrator against analytic values and numerical quadrature.
 //!
 //! Each Monte Carlo test uses a fixed seed and compares with its reference within 4 standard
-//! errors of the estimate (and, where the issue asks, within a stated relative tolerance).
+//! errors of the estimate (and, where stated, within a stated relative tolerance).
 
 use std::cell::Cell;
 

@@ -1,4 +1,4 @@
-//! Sun, sky and sea surface: the physics checks against independent references
+//! Sun, sky and sea surface: physics checks against independent references
 //! (closed-form Fresnel/Beer–Lambert, 1-D quadrature, Quan & Fry's index), energy conservation of
 //! the caustic field, flicker contrast against depth and turbidity, and convergence.
 

@@ -595,7 +595,7 @@ mod tests {
             // Backscatter fraction vs the report's B/S (2 figures).
             assert!((back - bs).abs() < 0.0015, "{name}: B = {back} vs {bs}");
         }
-        // San Diego Harbor NUC 2200: mean cosine ≈ 0.92 (the "Petzold ≈ 0.92").
+        // San Diego Harbor NUC 2200: mean cosine ≈ 0.92 (Petzold's table: ≈ 0.92).
         let h = TabulatedPhase::petzold("nuc-2200").unwrap();
         assert!((h.mean_cosine() - 0.92).abs() < 0.005, "{}", h.mean_cosine());
         assert!(TabulatedPhase::petzold("nowhere").is_err());

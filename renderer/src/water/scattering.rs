@@ -39,7 +39,7 @@ mod tests {
 
     #[test]
     fn molecular_scattering_matches_morel_1974() {
-        // The fresh-water value at 550 nm, and Morel's table at 500 nm (Mobley 1994 Table 3.8).
+        // The fresh-water value at 550 nm, and Morel's table at 500 nm (Mobley 1994 Table 3.8).
         assert!((molecular(550.0, 0.0) - 0.0014584).abs() < 1e-9);
         // (the 4.34 power-law fit reproduces Morel's tabulated values to < 1 %).
         assert!(
