@@ -1,8 +1,8 @@
 //! Next-event estimation on medium segments: single scattering toward the lights along every
 //! segment a path traces through scattering water, and its splitting near lamps.
 //!
-//! On a segment [0, t_seg) of the ray o + t ω, `Integrator::scatter_nee` picks one light entry
-//! ([`crate::light::sampling::LightSet`]) and estimates ∫ T(t) σ_s L_s(t) dt toward it at the
+//! On a segment [0, t_seg) of the ray o + t ω, `Integrator::scatter_nee` takes the light entries
+//! of [`crate::light::sampling::LightSet::nee_entries`] and estimates ∫ T(t) σ_s L_s(t) dt toward each at the
 //! distance-sampled scattering point (the truncated exponential of the camera segment, free
 //! flight on later ones) and, for a point or spot light, at an equiangular point drawn with
 //! [`crate::phase_equiangular::PhaseEquiangular`] (Kulla & Fajardo 2012, the

@@ -39,12 +39,13 @@
 //!
 //! # Light sampling
 //!
-//! Next-event estimation picks one entry of the scene's [`LightSet`] uniformly: each delta light,
-//! all emissive triangles as one entry, and the sun and the sky. Area lights are combined with
+//! Next-event estimation samples every entry of the scene's [`LightSet`] (one chosen uniformly in
+//! scenes with many): each delta light, all emissive triangles as one entry, and the sun and the
+//! sky, so a lamp pair adds no selection noise. Area lights are combined with
 //! BSDF and phase sampling by the power heuristic, the light's density including its selection
 //! probability; delta lights, the sun and the sky are sampled by NEE alone (only a purely
 //! specular chain from the camera also sees the sun and the sky through the surface). On every
-//! medium segment single scattering toward the chosen light is estimated at the distance-sampled
+//! medium segment single scattering toward each light is estimated at the distance-sampled
 //! point and, for point and spot lights, at an equiangular point drawn with a density ∝ p(θ)/r²,
 //! combined by the power heuristic and restricted to a spot's lit cone ([`medium_nee`]). This is
 //! the backscatter that dominates underwater images with artificial light.

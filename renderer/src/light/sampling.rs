@@ -2,8 +2,9 @@
 //!
 //! A [`LightSet`] is built once per scene. Its entries are each delta light (point, spot,
 //! directional), all emissive triangles as one entry, and the sun and the sky when the scene has
-//! a [`SunSky`]. Next-event estimation picks one entry uniformly ([`LightSet::pick`], selection
-//! pdf [`LightSet::select_pdf`]) and samples a connection to it from the shading point
+//! a [`SunSky`]. Next-event estimation takes every entry, or one chosen uniformly in scenes with
+//! more than [`ALL_LIGHTS_MAX_ENTRIES`] ([`LightSet::nee_entries`], selection pdf
+//! [`LightSet::select_pdf`]), and samples a connection to each from the shading point
 //! (`LightSet::sample`): a direction, a distance, the incident radiance attenuated by the water
 //! and tested by a shadow ray, and a solid-angle pdf (∞ for delta lights and for the sun and the
 //! sky, whose samples already carry their weight).
@@ -183,12 +184,6 @@ impl<'s> LightSet<'s> {
     #[inline]
     pub fn select_pdf(&self) -> f32 {
         self.select_pdf
-    }
-
-    /// The entry a uniform choice by u ∈ [0, 1) picks; the set must not be empty.
-    #[inline]
-    pub fn pick(&self, u: f32) -> LightEntry {
-        self.entries[uniform_index(u, self.entries.len())]
     }
 
     /// The solid-angle density with which light sampling picks a point of an area light at
@@ -385,9 +380,8 @@ mod tests {
         let set = set.with_selection(LightSelection::Uniform);
         assert_eq!(set.select_pdf(), 1.0 / 3.0);
         assert_eq!(set.nee_entries(0.5), [LightEntry::Delta(1)]);
-        assert_eq!(set.pick(0.0), LightEntry::Delta(0));
-        assert_eq!(set.pick(0.5), LightEntry::Delta(1));
-        assert_eq!(set.pick(0.999_999_94), LightEntry::Area);
+        assert_eq!(set.nee_entries(0.0), [LightEntry::Delta(0)]);
+        assert_eq!(set.nee_entries(0.999_999_94), [LightEntry::Area]);
         assert!(set.delta_light(LightEntry::Area).is_none());
     }
 }
