@@ -32,11 +32,24 @@ pub enum EvalError {
 }
 
 /// What can go wrong in a benchmark run, its report or the regression gate.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// A file or folder could not be read or written.
-    #[error("{0}")]
-    Io(String),
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: std::path::PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// An image could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Image {
+        /// The image file.
+        path: std::path::PathBuf,
+        /// turbid-core's error.
+        source: turbid_core::CoreError,
+    },
     /// A dataset could not be rendered or read.
     #[error("dataset: {0}")]
     Dataset(String),
@@ -49,4 +62,22 @@ pub enum RunError {
     /// A plot could not be drawn.
     #[error("plot: {0}")]
     Plot(String),
+}
+
+impl RunError {
+    /// An [`RunError::Io`] error of `path`.
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// An [`RunError::Image`] error of `path`.
+    pub fn image(path: &std::path::Path, source: turbid_core::CoreError) -> Self {
+        Self::Image {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
 }

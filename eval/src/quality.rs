@@ -252,7 +252,7 @@ pub struct QualityReport {
 }
 
 fn io(path: &Path, e: std::io::Error) -> RunError {
-    RunError::Io(format!("{}: {e}", path.display()))
+    RunError::io(path, e)
 }
 
 /// Renders `scene` with `binary` at `spp` and `seed` into `dir`, returning the image and the
@@ -286,7 +286,7 @@ fn render(
         )));
     }
     let exr = dir.join(format!("{name}.exr"));
-    let image = Image::read_exr(&exr).map_err(|e| RunError::Io(format!("{}: {e}", exr.display())))?;
+    let image = Image::read_exr(&exr).map_err(|e| RunError::image(&exr, e))?;
     let sidecar = dir.join(format!("{name}.json"));
     let text = std::fs::read_to_string(&sidecar).map_err(|e| io(&sidecar, e))?;
     let json: serde_json::Value =

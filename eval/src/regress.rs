@@ -91,8 +91,7 @@ impl Tolerances {
 
     /// Reads a tolerance file.
     pub fn read(path: &Path) -> Result<Self, RunError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| RunError::Io(format!("{}: cannot read: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| RunError::io(path, e))?;
         Self::parse(&text, &path.display().to_string())
     }
 
@@ -267,8 +266,7 @@ pub fn compare(baseline: &BTreeMap<String, Score>, current: &BTreeMap<String, Sc
 /// The `scores` of a results file (the rest of the file is not read, so the gate keeps working
 /// across additions to the format).
 pub fn read_scores(path: &Path) -> Result<BTreeMap<String, Score>, RunError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| RunError::Io(format!("{}: cannot read: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| RunError::io(path, e))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| RunError::Format(format!("{}: not JSON: {e}", path.display())))?;
     let scores = v

@@ -272,11 +272,10 @@ impl BenchResults {
     }
 
     /// Writes it as pretty JSON.
-    pub fn write(&self, path: &Path) -> Result<(), EvalError> {
+    pub fn write(&self, path: &Path) -> Result<(), crate::RunError> {
         let text = serde_json::to_string_pretty(self)
-            .map_err(|e| EvalError::InvalidParameter(format!("cannot serialise the results: {e}")))?;
-        std::fs::write(path, text)
-            .map_err(|e| EvalError::InvalidParameter(format!("{}: cannot write: {e}", path.display())))
+            .map_err(|e| crate::RunError::Format(format!("cannot serialise the results: {e}")))?;
+        std::fs::write(path, text).map_err(|e| crate::RunError::io(path, e))
     }
 }
 

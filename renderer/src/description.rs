@@ -204,13 +204,14 @@ pub struct RenderSection {
 
 impl Default for RenderSection {
     fn default() -> Self {
+        let integrator = crate::integrator::IntegratorSettings::default();
         Self {
             resolution: [320, 240],
             spp: 64,
             seed: 0,
-            max_depth: 8,
-            rr_depth: 8,
-            equiangular: true,
+            max_depth: integrator.max_depth,
+            rr_depth: integrator.rr_depth,
+            equiangular: integrator.equiangular,
             exposure: 1.0,
             target_noise: None,
         }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 /// What can go wrong building or rendering a scene.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    /// The scene file could not be read.
+    /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -46,7 +46,18 @@ pub enum RenderError {
     /// Writing the output failed.
     #[error(transparent)]
     Output(#[from] turbid_core::CoreError),
+    /// The camera's sensor curves cannot make a spectral response.
+    #[error("the camera's sensor: {0}")]
+    Sensor(#[source] turbid_core::CoreError),
+    /// An option of a render is impossible (a sequence's frame count or rate, ...).
+    #[error("{option}: {message}")]
+    Option {
+        /// The option, as the command line names it (e.g. `--fps`).
+        option: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// The thread pool could not be built.
     #[error("could not start the render threads: {0}")]
-    Threads(String),
+    Threads(#[from] rayon::ThreadPoolBuildError),
 }

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use turbid_core::Image;
 use turbid_core::camera::{Housing, Pose};
 
+use crate::RenderError;
 use crate::film::{PixelAccumulator, PixelValue, SpectralResponse, frame_image};
 use crate::integrator::{Integrator, IntegratorSettings};
 use crate::rng::Sampler;
@@ -71,21 +72,13 @@ impl RenderOptions {
             target_noise: None,
         }
     }
+}
 
-    /// Final quality: 256 spp, 16 bounces.
-    pub const fn final_quality() -> Self {
-        Self {
-            spp: 256,
-            seed: 0,
-            threads: None,
-            integrator: IntegratorSettings {
-                max_depth: 16,
-                rr_depth: 4,
-                equiangular: true,
-            },
-            progress: false,
-            target_noise: None,
-        }
+/// The scene file's defaults ([`crate::description::RenderSection::default`]) on every core,
+/// without a progress bar.
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self::from_section(&crate::description::RenderSection::default(), None, false)
     }
 }
 
@@ -164,23 +157,25 @@ pub struct RenderedFrame {
 }
 
 /// Renders `scene` with `options`.
-pub fn render(scene: &Scene, options: &RenderOptions) -> Result<RenderedFrame, String> {
+pub fn render(scene: &Scene, options: &RenderOptions) -> Result<RenderedFrame, RenderError> {
     render_with(scene, options, &Integrator::new(scene, options.integrator))
 }
 
 /// Renders `scene` with `options` by `integrator` (an [`Integrator`] of the same scene whose
 /// sampling strategies were changed from the defaults; `options.integrator` is not read).
-pub fn render_with(scene: &Scene, options: &RenderOptions, integrator: &Integrator) -> Result<RenderedFrame, String> {
+pub fn render_with(
+    scene: &Scene,
+    options: &RenderOptions,
+    integrator: &Integrator,
+) -> Result<RenderedFrame, RenderError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         builder = builder.num_threads(n.max(1));
     }
-    let pool = builder
-        .build()
-        .map_err(|e| format!("could not start the render threads: {e}"))?;
+    let pool = builder.build()?;
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let response = match &scene.sensor {
-        Some(sensor) => SpectralResponse::from_sensitivity(&sensor.sensitivity).map_err(|e| e.to_string())?,
+        Some(sensor) => SpectralResponse::from_sensitivity(&sensor.sensitivity).map_err(RenderError::Sensor)?,
         None => SpectralResponse::Cie1931,
     };
     let bar = if options.progress {

@@ -2,7 +2,7 @@
 //!
 //! RMSE = √( (1/N) Σ_{p ∈ mask, c} (t̂_c(p) − t_c(p))² ) over the N (pixel, channel) samples
 //! selected by the mask. The truth is the renderer's `transmission` layer (per RGB channel the
-//! effective wideband transmittance D/J, see DESIGN.md); the estimate is either per channel
+//! effective wideband transmittance D/J, see docs/contracts.md); the estimate is either per channel
 //! (`R`, `G`, `B`) or a single plane (as the dark channel prior estimates one t for all
 //! channels), which is then compared with each channel of the truth. A mask typically excludes
 //! pixels without a surface (range = ∞), where transmission is 0 and an estimate meaningless.

@@ -39,7 +39,7 @@ pub fn viridis(v: f64) -> [u8; 3] {
 }
 
 fn io(path: &Path) -> impl FnOnce(turbid_core::CoreError) -> RunError + '_ {
-    move |e| RunError::Io(format!("{}: {e}", path.display()))
+    move |e| RunError::image(path, e)
 }
 
 /// Writes a scalar field as a heat map PNG, `full_scale` mapping to the top of the colour map.
@@ -74,7 +74,7 @@ pub fn transmission_error_map(estimate: &Image, truth: &Image) -> Vec<f64> {
 fn folder(out: &Path, dataset: &str, frame: &str) -> Result<(String, std::path::PathBuf), RunError> {
     let rel = format!("images/{dataset}/{frame}");
     let dir = out.join(&rel);
-    std::fs::create_dir_all(&dir).map_err(|e| RunError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir).map_err(|e| RunError::io(&dir, e))?;
     Ok((rel, dir))
 }
 

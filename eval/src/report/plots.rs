@@ -158,7 +158,7 @@ fn draw(p: &LinePlot, path: &Path) -> Result<(), RunError> {
 /// Writes every plot under `out/plots/`; returns (title, path relative to `out`).
 pub fn write_plots(results: &BenchResults, out: &Path) -> Result<Vec<(String, String)>, RunError> {
     let dir = out.join("plots");
-    std::fs::create_dir_all(&dir).map_err(|e| RunError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir).map_err(|e| RunError::io(&dir, e))?;
     let mut written = Vec::new();
     let datasets: Vec<&str> = results
         .datasets

@@ -170,7 +170,7 @@ pub struct Prepared {
 /// `work/datasets/NAME` — or reuses the frames already there (resume: finished frames whose
 /// checksums match are kept).
 pub fn render(sized: &Sized, work: &Path, threads: Option<usize>, progress: bool) -> Result<Prepared, RunError> {
-    let io = |p: &Path, e: std::io::Error| RunError::Io(format!("{}: {e}", p.display()));
+    let io = RunError::io;
     let specs = work.join("specs");
     let spec_dir = specs.join("datasets");
     std::fs::create_dir_all(&spec_dir).map_err(|e| io(&spec_dir, e))?;
@@ -310,7 +310,7 @@ fn chart_from_truth(truth: &serde_json::Value, width: usize, height: usize) -> O
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value, RunError> {
-    let text = std::fs::read_to_string(path).map_err(|e| RunError::Io(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| RunError::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| RunError::Dataset(format!("{}: {e}", path.display())))
 }
 

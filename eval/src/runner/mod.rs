@@ -146,7 +146,7 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     let start = Instant::now();
     let (algorithms, methods) = select(&options.algorithms)?;
     let out = &options.out;
-    std::fs::create_dir_all(out).map_err(|e| RunError::Io(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out).map_err(|e| RunError::io(out, e))?;
     let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
     let environment = crate::environment::capture(threads);
 
@@ -257,12 +257,10 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
 
 /// Writes `results.json`, `report.md` and `report.html` of `results` into `out`.
 pub fn write_all(results: &BenchResults, out: &Path) -> Result<(), RunError> {
-    results
-        .write(&out.join("results.json"))
-        .map_err(|e| RunError::Io(e.to_string()))?;
+    results.write(&out.join("results.json"))?;
     let write = |name: &str, text: String| {
         let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| RunError::Io(format!("{}: {e}", p.display())))
+        std::fs::write(&p, text).map_err(|e| RunError::io(&p, e))
     };
     write("report.md", crate::report::markdown(results))?;
     write("report.html", crate::report::html(results))?;

@@ -239,10 +239,7 @@ pub fn calibrate(plan: &DatasetPlan, settings: &CalibrationSettings) -> Result<V
             let r = &desc.render;
             let options = RenderOptions::from_section(r, Some(1), false);
             let (rendered, render_seconds) = timed(MIN_TIMED_SECONDS, || {
-                render(&scene, &options).map_err(|e| DatasetError::Output {
-                    dir: scratch.clone(),
-                    message: format!("could not start the render thread: {e}"),
-                })
+                render(&scene, &options).map_err(DatasetError::from)
             })?;
             let ((), write_seconds) = timed(MIN_TIMED_SECONDS / 2.0, || {
                 let paths = write_frame(

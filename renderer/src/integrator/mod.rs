@@ -133,11 +133,13 @@ pub struct IntegratorSettings {
     pub equiangular: bool,
 }
 
+/// The scene file's defaults (`[render]` in scenes/README.md): 8 vertices, roulette only past
+/// them, equiangular sampling on.
 impl Default for IntegratorSettings {
     fn default() -> Self {
         Self {
-            max_depth: 16,
-            rr_depth: 4,
+            max_depth: 8,
+            rr_depth: 8,
             equiangular: true,
         }
     }
