@@ -807,7 +807,7 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
 /// section's own `time_s` is ignored), or `None` without `[sun]` and `[sky]`. `lowest_z` is the
 /// lowest geometry (where the caustic field ends unless `caustics.depth_m` is given); `flat`
 /// replaces any waves by the flat mean surface (the flicker-free truth of a sequence).
-pub fn sun_sky(
+fn sun_sky(
     desc: &SceneDescription,
     path: &Path,
     lowest_z: f32,
@@ -1012,16 +1012,18 @@ pub fn sun_sky(
     )))
 }
 
-/// Replaces the waves of a scene's sea surface by the flat mean surface — the same sun, sky and
-/// mean irradiance, no caustics — to render a frame's flicker-free truth. Returns whether there
-/// were waves to replace (a scene without them is left as it is).
-pub fn make_flicker_free(desc: &SceneDescription, path: &Path, scene: &mut Scene) -> Result<bool, RenderError> {
-    let waves = scene
-        .sun_sky
-        .as_ref()
-        .is_some_and(|s| matches!(s.surface, crate::sun::SeaSurface::Waves { .. }));
-    if !waves {
-        return Ok(false);
+/// Sets the sun, sky and sea surface of a scene built from `desc` to surface time `time_s`
+/// (seconds); `flat` replaces any waves by the flat mean surface (the same sun, sky and mean
+/// irradiance, no caustics). A scene without `[sun]` or `[sky]` is left as it is.
+pub fn set_surface(
+    desc: &SceneDescription,
+    path: &Path,
+    scene: &mut Scene,
+    time_s: f32,
+    flat: bool,
+) -> Result<(), RenderError> {
+    if scene.sun_sky.is_none() {
+        return Ok(());
     }
     let lowest_z = scene
         .geometry
@@ -1030,7 +1032,26 @@ pub fn make_flicker_free(desc: &SceneDescription, path: &Path, scene: &mut Scene
         .flat_map(|m| m.positions.iter())
         .map(|p| p.z)
         .fold(f32::INFINITY, f32::min);
+    scene.sun_sky = sun_sky(desc, path, lowest_z, time_s, flat)?;
+    Ok(())
+}
+
+/// Whether a scene's sea surface has waves (and so a flicker-free truth that differs from it).
+pub fn has_waves(scene: &Scene) -> bool {
+    scene
+        .sun_sky
+        .as_ref()
+        .is_some_and(|s| matches!(s.surface, crate::sun::SeaSurface::Waves { .. }))
+}
+
+/// Replaces the waves of a scene's sea surface by the flat mean surface at the description's
+/// surface time, to render a frame's flicker-free truth. Returns whether there were waves to
+/// replace (a scene without them is left as it is).
+pub fn make_flicker_free(desc: &SceneDescription, path: &Path, scene: &mut Scene) -> Result<bool, RenderError> {
+    if !has_waves(scene) {
+        return Ok(false);
+    }
     let time_s = desc.surface.as_ref().map_or(0.0, |s| s.time_s);
-    scene.sun_sky = sun_sky(desc, path, lowest_z, time_s, true)?;
+    set_surface(desc, path, scene, time_s, true)?;
     Ok(true)
 }

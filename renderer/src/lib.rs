@@ -14,15 +14,15 @@
 #![deny(missing_docs)]
 
 pub mod accel;
-pub mod amphora;
+mod amphora;
 pub mod build;
 pub mod cie;
 pub mod color_checker;
 pub mod dataset;
 pub mod description;
-pub mod error;
+mod error;
 pub mod export;
-pub mod film;
+mod film;
 pub mod illuminant;
 pub mod import;
 pub mod integrator;
@@ -30,7 +30,7 @@ pub mod light;
 pub mod material;
 pub mod medium;
 pub mod mesh;
-pub mod noise;
+mod noise;
 pub mod output;
 pub mod phase;
 pub mod phase_equiangular;
@@ -39,10 +39,12 @@ pub mod rgb_spectrum;
 pub mod rng;
 pub mod sampling;
 pub mod scene;
-pub mod seafloor;
+mod seafloor;
+pub mod sequence;
 pub mod spectrum;
 pub mod sun;
-pub mod tables;
+mod tables;
+#[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod texture;
 pub mod water;

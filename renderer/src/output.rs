@@ -1,4 +1,4 @@
-//! Writing a rendered frame (DESIGN.md's frame contract): `NAME.exr` (all layers, f32),
+//! Writing a rendered frame (the frame contract of docs/contracts.md): `NAME.exr` (all layers, f32),
 //! `NAME.png` (the 8-bit image as the camera stores it) and `NAME.json` (every parameter needed to
 //! reproduce and to score the frame). Each file is written to a temporary name and renamed.
 
@@ -50,7 +50,7 @@ pub struct FrameMetadata<'a> {
 }
 
 /// A pose in the sidecar.
-#[derive(Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct PoseRecord {
     /// Rotation camera → world as a quaternion (x, y, z, w).
     pub rotation_xyzw: [f64; 4],

@@ -79,6 +79,33 @@ impl Trajectory {
         }
     }
 
+    /// The trajectory seen from time `t`: its time 0 is this trajectory's time `t` (a frame of a
+    /// sequence starting at `t` moves as this trajectory does from `t` on).
+    pub fn shifted(&self, t: f64) -> Trajectory {
+        match self {
+            Trajectory::Static { pose } => Trajectory::Static { pose: *pose },
+            Trajectory::ConstantVelocity {
+                linear_velocity_m_s,
+                angular_velocity_rad_s,
+                ..
+            } => Trajectory::ConstantVelocity {
+                pose: self.pose_at(t),
+                time_s: 0.0,
+                linear_velocity_m_s: *linear_velocity_m_s,
+                angular_velocity_rad_s: *angular_velocity_rad_s,
+            },
+            Trajectory::Keyframes { keyframes } => Trajectory::Keyframes {
+                keyframes: keyframes
+                    .iter()
+                    .map(|k| Keyframe {
+                        time_s: k.time_s - t,
+                        pose: k.pose,
+                    })
+                    .collect(),
+            },
+        }
+    }
+
     /// Checks the trajectory: finite values, unit quaternions, at least one keyframe, keyframe
     /// times strictly increasing.
     pub fn validate(&self) -> Result<(), CoreError> {
@@ -165,6 +192,39 @@ mod tests {
         Pose {
             rotation: DQuat::from_scaled_axis(axis_angle),
             translation: t,
+        }
+    }
+
+    /// A shifted trajectory at time s is the original at t + s, for each kind of motion.
+    #[test]
+    fn a_shifted_trajectory_is_the_original_later() {
+        let p0 = pose(DVec3::new(0.1, -0.2, 0.3), DVec3::new(1.0, 2.0, 3.0));
+        let kinds = [
+            Trajectory::Static { pose: p0 },
+            Trajectory::ConstantVelocity {
+                pose: p0,
+                time_s: 0.5,
+                linear_velocity_m_s: DVec3::new(0.2, 0.0, -0.1),
+                angular_velocity_rad_s: DVec3::new(0.0, 0.3, 0.1),
+            },
+            Trajectory::Keyframes {
+                keyframes: vec![
+                    Keyframe { time_s: 0.0, pose: p0 },
+                    Keyframe {
+                        time_s: 2.0,
+                        pose: pose(DVec3::new(0.0, 0.4, 0.0), DVec3::new(2.0, 0.0, 1.0)),
+                    },
+                ],
+            },
+        ];
+        for tr in kinds {
+            let later = tr.shifted(0.7);
+            for s in [0.0, 0.4, 1.0] {
+                let (a, b) = (later.pose_at(s), tr.pose_at(0.7 + s));
+                assert!((a.translation - b.translation).length() < 1e-12, "{tr:?} at {s}");
+                let same = a.rotation.abs_diff_eq(b.rotation, 1e-12) || a.rotation.abs_diff_eq(-b.rotation, 1e-12);
+                assert!(same, "{tr:?} at {s}");
+            }
         }
     }
 

@@ -1,6 +1,6 @@
 //! The generator: renders the frames of a spec (or of one shard of it) into a folder.
 //!
-//! Layout: every frame's files are `NAME.exr`, `NAME.png`, `NAME.json` (DESIGN.md's frame
+//! Layout: every frame's files are `NAME.exr`, `NAME.png`, `NAME.json` (docs/contracts.md's frame
 //! contract), plus `NAME.truth.json` and the camera exports (`NAME.opencv.yaml`,
 //! `NAME.opencv.json`, `NAME.colmap-cameras.txt`, `NAME.kalibr.yaml`) when the spec has a
 //! calibration target, and `NAME.truth.json` (poses, registration) when it has a trajectory.
@@ -39,22 +39,28 @@ pub struct Shard {
     pub count: u32,
 }
 
+/// A shard that is not `K/N` with 1 ≤ K ≤ N.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ShardParseError(String);
+
 impl Shard {
     /// Parses `K/N`.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ShardParseError> {
+        let err = |m: String| ShardParseError(m);
         let (k, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("'{s}' is not K/N (e.g. 2/4)"))?;
+            .ok_or_else(|| err(format!("'{s}' is not K/N (e.g. 2/4)")))?;
         let k: u32 = k
             .trim()
             .parse()
-            .map_err(|_| format!("shard number '{k}' is not a whole number"))?;
+            .map_err(|_| err(format!("shard number '{k}' is not a whole number")))?;
         let n: u32 = n
             .trim()
             .parse()
-            .map_err(|_| format!("shard count '{n}' is not a whole number"))?;
+            .map_err(|_| err(format!("shard count '{n}' is not a whole number")))?;
         if n == 0 || k == 0 || k > n {
-            return Err(format!("shard {k}/{n}: need 1 <= K <= N"));
+            return Err(err(format!("shard {k}/{n}: need 1 <= K <= N")));
         }
         Ok(Self { index: k, count: n })
     }
@@ -202,10 +208,7 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
         let mut scene = build_scene(&frame.description, &plan.scene_path)?;
         let r = &frame.description.render;
         let render_options = RenderOptions::from_section(r, options.threads, false);
-        let rendered = render(&scene, &render_options).map_err(|e| DatasetError::Output {
-            dir: dir.clone(),
-            message: format!("could not start the render threads: {e}"),
-        })?;
+        let rendered = render(&scene, &render_options)?;
         write_frame(
             dir,
             &frame.name,
@@ -227,10 +230,7 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
         if plan.spec.camera.trajectory.as_ref().is_some_and(|t| t.fps.is_some())
             && make_flicker_free(&frame.description, &plan.scene_path, &mut scene)?
         {
-            let flat = render(&scene, &render_options).map_err(|e| DatasetError::Output {
-                dir: dir.clone(),
-                message: format!("could not start the render threads: {e}"),
-            })?;
+            let flat = render(&scene, &render_options)?;
             let flat_name = format!("{}_flat", frame.name);
             write_frame(
                 dir,

@@ -1,7 +1,7 @@
 //! Datasets: a TOML spec (a base scene, the parameters to randomise and their distributions, the
 //! count and the seed) expanded into per-frame scene descriptions, rendered into a folder with a
 //! `manifest.json` that lists every finished frame, its files, their sizes and SHA-256 digests,
-//! and the spec it came from (DESIGN.md's dataset contract).
+//! and the spec it came from (the dataset contract of docs/contracts.md).
 //!
 //! - [`spec`]: the spec file, its validation (unknown keys, bad ranges and missing assets are
 //!   errors that name the file and the key, found before anything is rendered).
@@ -32,7 +32,7 @@ pub mod truth;
 use std::path::PathBuf;
 
 pub use frame::{FramePlan, frame_seed};
-pub use generate::{GenerateOptions, GenerateReport, Shard, generate};
+pub use generate::{GenerateOptions, GenerateReport, Shard, ShardParseError, generate};
 pub use manifest::{FileRecord, FrameRecord, Manifest};
 pub use merge::{MergeProblem, MergeProblems, MergeReport, merge};
 pub use plan::{

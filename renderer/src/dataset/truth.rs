@@ -8,10 +8,10 @@
 //!   corner is (0, 0); a pixel centre is at +0.5).
 //! - Sequences over a plane: the homography H with x_i ~ H x_0 that maps frame 0's pixels of
 //!   points on the plane z = `plane_z` to frame i's, for a pinhole camera without housing
-//!   (H = K_i (R_i − t_i nᵀ / d) [K_0 R_0]⁻¹ in effect; computed here from four plane points
-//!   projected exactly, by the direct linear transform).
+//!   (H = H_i H_0⁻¹ with H_k = K [r₁ r₂ (z₀e₃ − t)] the plane-to-image map of frame k's pose:
+//!   [`plane_to_image`]).
 
-use glam::{DMat4, DQuat, DVec2, DVec3, EulerRot};
+use glam::{DMat3, DMat4, DQuat, DVec2, DVec3, EulerRot};
 use serde::Serialize;
 use turbid_core::camera::{Camera, Pose};
 
@@ -113,84 +113,82 @@ pub fn board_corners(t: &TargetSection, camera: &Camera, pose: &Pose) -> Vec<Cor
     out
 }
 
+/// The homography that maps points (x, y, 1) of the plane z = `plane_z` to the pixels of a
+/// pinhole camera with `camera`'s intrinsics at `pose`: K [r₁ r₂ (z₀e₃ − t)] in the camera's
+/// frame (R, t of `T_world_cam`), scaled to H₂₂ = 1. Lens distortion and housing are ignored.
+pub fn plane_to_image(camera: &Camera, pose: &Pose, plane_z: f64) -> DMat3 {
+    let k = camera.intrinsics;
+    let kmat = DMat3::from_cols(
+        DVec3::new(k.fx, 0.0, 0.0),
+        DVec3::new(0.0, k.fy, 0.0),
+        DVec3::new(k.cx, k.cy, 1.0),
+    );
+    let rt = DMat3::from_quat(pose.rotation).transpose();
+    let c3 = rt * (DVec3::new(0.0, 0.0, plane_z) - pose.translation);
+    let h = kmat * DMat3::from_cols(rt * DVec3::X, rt * DVec3::Y, c3);
+    h * (1.0 / h.z_axis.z)
+}
+
+/// The pinhole homography `to · from⁻¹` between two [`plane_to_image`] homographies: pixels of
+/// the first camera → pixels of the second for points of the plane, scaled to H₂₂ = 1.
+pub fn pinhole_homography(from: DMat3, to: DMat3) -> DMat3 {
+    let h = to * from.inverse();
+    h * (1.0 / h.z_axis.z)
+}
+
 /// The homography (row-major 3×3, H₂₂ = 1) that maps pixels of camera `a` to pixels of
 /// camera `b` for points on the plane z = `plane_z`; `None` if a camera has a housing or lens
-/// distortion (no homography exists then) or the plane is not seen.
+/// distortion (no homography exists then), or the plane is not in front of both cameras.
 pub fn plane_homography(a: (&Camera, &Pose), b: (&Camera, &Pose), plane_z: f64) -> Option<[[f64; 3]; 3]> {
-    for cam in [a.0, b.0] {
+    for (cam, pose) in [a, b] {
         if !matches!(cam.housing, turbid_core::camera::Housing::None)
             || !matches!(cam.lens, turbid_core::camera::Lens::Pinhole)
         {
             return None;
         }
-    }
-    // Four pixels of camera a spread over its image, back-projected onto the plane.
-    let (w, h) = (a.0.width as f64, a.0.height as f64);
-    let mut src = Vec::new();
-    let mut dst = Vec::new();
-    for (fx, fy) in [(0.2, 0.2), (0.8, 0.2), (0.8, 0.8), (0.2, 0.8)] {
-        let px = DVec2::new(fx * w, fy * h);
-        let ray = a.0.back_project(px, TRUTH_WAVELENGTH_NM)?;
-        let o = a.1.transform_point(ray.origin);
-        let d = a.1.transform_vector(ray.direction);
-        if d.z.abs() < 1e-12 {
+        // The optical axis must meet the plane in front of the camera.
+        let axis = pose.transform_vector(DVec3::Z);
+        let s = (plane_z - pose.translation.z) / axis.z;
+        if !(s > 0.0 && s.is_finite()) {
             return None;
         }
-        let s = (plane_z - o.z) / d.z;
-        if s <= 0.0 {
-            return None;
-        }
-        let world = o + s * d;
-        let pb = b.0.project(b.1.inverse().transform_point(world), TRUTH_WAVELENGTH_NM)?;
-        src.push(px);
-        dst.push(pb);
     }
-    solve_homography(&src, &dst)
+    let (ha, hb) = (plane_to_image(a.0, a.1, plane_z), plane_to_image(b.0, b.1, plane_z));
+    if !(ha.determinant().abs() > 1e-12) {
+        return None;
+    }
+    Some(row_major(pinhole_homography(ha, hb)))
 }
 
-/// The DLT with h33 = 1 from four correspondences: an 8×8 linear system, Gaussian elimination
-/// with partial pivoting.
-fn solve_homography(src: &[DVec2], dst: &[DVec2]) -> Option<[[f64; 3]; 3]> {
-    let mut m = [[0.0f64; 9]; 8];
-    for k in 0..4 {
-        let (x, y, u, v) = (src[k].x, src[k].y, dst[k].x, dst[k].y);
-        m[2 * k] = [x, y, 1.0, 0.0, 0.0, 0.0, -u * x, -u * y, u];
-        m[2 * k + 1] = [0.0, 0.0, 0.0, x, y, 1.0, -v * x, -v * y, v];
-    }
-    for c in 0..8 {
-        let p = (c..8).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if m[p][c].abs() < 1e-12 {
-            return None;
-        }
-        m.swap(c, p);
-        for r in 0..8 {
-            if r != c {
-                let f = m[r][c] / m[c][c];
-                let pivot = m[c];
-                for (x, p) in m[r][c..].iter_mut().zip(&pivot[c..]) {
-                    *x -= f * p;
-                }
-            }
-        }
-    }
-    let h: Vec<f64> = (0..8).map(|i| m[i][8] / m[i][i]).collect();
-    Some([[h[0], h[1], h[2]], [h[3], h[4], h[5]], [h[6], h[7], 1.0]])
+/// A matrix's rows.
+pub fn row_major(m: DMat3) -> [[f64; 3]; 3] {
+    let t = m.transpose();
+    [t.x_axis.to_array(), t.y_axis.to_array(), t.z_axis.to_array()]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Frame a's pixels of plane points map to frame b's, checked against turbid-core's exact
+    /// projection of the points.
     #[test]
-    fn a_homography_maps_its_four_points() {
-        let src = [(0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (0.0, 8.0)].map(|(x, y)| DVec2::new(x, y));
-        let dst = [(1.0, 2.0), (12.0, 1.5), (11.0, 10.0), (0.5, 9.0)].map(|(x, y)| DVec2::new(x, y));
-        let h = solve_homography(&src, &dst).unwrap();
-        for (s, d) in src.iter().zip(&dst) {
-            let w = h[2][0] * s.x + h[2][1] * s.y + h[2][2];
-            let u = (h[0][0] * s.x + h[0][1] * s.y + h[0][2]) / w;
-            let v = (h[1][0] * s.x + h[1][1] * s.y + h[1][2]) / w;
-            assert!((u - d.x).abs() < 1e-9 && (v - d.y).abs() < 1e-9);
+    fn a_plane_homography_maps_projected_plane_points() {
+        let camera = Camera::pinhole_from_fov(320, 240, 60f64.to_radians()).expect("camera");
+        let look = |eye: DVec3, at: DVec3| Pose::look_at(eye, at, DVec3::Z).expect("a pose");
+        let a = look(DVec3::new(0.0, -1.0, 1.5), DVec3::new(0.0, 0.5, 0.0));
+        let b = look(DVec3::new(0.3, -0.8, 1.2), DVec3::new(0.1, 0.4, 0.0));
+        let h = plane_homography((&camera, &a), (&camera, &b), 0.0).expect("the plane is seen");
+        for (x, y) in [(0.0, 0.5), (0.3, 0.2), (-0.2, 0.8)] {
+            let w = DVec3::new(x, y, 0.0);
+            let ua = camera.project(a.inverse().transform_point(w), 550.0).expect("in front");
+            let ub = camera.project(b.inverse().transform_point(w), 550.0).expect("in front");
+            let v = [0, 1, 2].map(|r| h[r][0] * ua.x + h[r][1] * ua.y + h[r][2]);
+            let mapped = DVec2::new(v[0] / v[2], v[1] / v[2]);
+            assert!((mapped - ub).length() < 1e-9, "{mapped} vs {ub}");
         }
+        // Looking away from the plane: no homography.
+        let up = look(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 0.5, 3.0));
+        assert!(plane_homography((&camera, &a), (&camera, &up), 0.0).is_none());
     }
 }
