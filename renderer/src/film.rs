@@ -1,5 +1,5 @@
 //! The film: per-pixel accumulation of the ground-truth layers and their conversion to the
-//! frame's channels (DESIGN.md's frame contract).
+//! frame's channels (the frame contract of docs/contracts.md).
 //!
 //! Spectral estimates are turned into CIE XYZ per sample ([`SampledWavelengths::to_xyz`]) and to
 //! linear sRGB per pixel — or, with a sensor's measured sensitivities, into that camera's raw RGB
