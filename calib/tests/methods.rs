@@ -187,7 +187,7 @@ fn flat_port_noise_free_recovers_distance_and_normal() {
     }
 }
 
-/// The multi-depth test of the issue: on flat-port data (10 mm PMMA at 20 mm, water) with
+/// Calibration across depths: on flat-port data (10 mm PMMA at 20 mm, water) with
 /// 0.2 px noise, a Brown–Conrady (pinhole + distortion) fit has a small RMS on its views but
 /// re-projects planes at 0.25–5 m with > 0.5 px RMS error (one rigid pose refitted over all
 /// depths); the refractive model fitted to the same views stays below 0.1 px.

@@ -1,5 +1,5 @@
 //! Checkerboard views through every optic, by casting the camera's own rays at a planar
-//! checkerboard (an analytic scene, no renderer): the images the issue asks to look at, and two
+//! checkerboard (an analytic scene, no renderer): images to look at, and two
 //! measurements on them — the flat port magnifies the board by the paraxial factor of its layer
 //! stack (→ n_water/n_air), and a fast pan under a rolling shutter slants a vertical edge by
 //! f ω δ per row.

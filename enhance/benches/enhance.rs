@@ -4,36 +4,8 @@
 //! memory floor of an out-of-place per-pixel algorithm (three planes in, three out);
 //! `grey_world_u8` is grey world on 8-bit planes (what OpenCV's `uint8` figure measures).
 //!
-//! Last measured on the otherwise idle 2-core machine (2026-12-16, session 4, criterion medians
-//! in ms; the host's own load moved them by up to ±20 % between runs, so each figure is the range
-//! over 3–8 runs of the final code, session 3's idle figure in brackets): dcp_guided_color
-//! 11.9–17.8 (28.0), dcp_guided_color_into (into the planes of the previous call) 9.5–11.7,
-//! dcp_guided_gray 10.1–15.2 (24.4), bianco 4.2–4.6 (10.8), grey_world 1.48–1.75 (1.98),
-//! grey_world_in_place 1.02–1.10 (1.36), grey_world_u8 0.74–0.95 (1.84), clahe_lab 7.7–10.7
-//! (22.5), copy_rgb_planes 1.78–1.85, min_filter_r7 1.47–1.63, box_mean_r20 2.41–2.55.
-//! Met: Bianco, grey world on 8-bit planes (the form OpenCV's 1.9 ms figure measures), DCP into
-//! reused planes, CLAHE in most runs. Not met: the allocating DCP in some runs (clearing six 8 MB
-//! planes: about 24 of its 81 instructions a pixel) and grey world on f32 planes, which moves
-//! 50–75 MB and is bound by memory (copy_rgb_planes is its floor).
-//!
-//! Instructions per pixel per call (`valgrind --tool=callgrind` on `examples/timing.rs =NAME`,
-//! TIMING_K=1 minus TIMING_K=0, halved; glibc's `rep stos` memset counts one instruction a byte
-//! there; session 2 → 3 → 4): DCP 191 → 125 → 81.3 (into: 57.1), dcp_guided_gray 107.2 → 65.9,
-//! Bianco 73.5 → 72.2 → 38.6, grey world 17.1 → 8.5 → 7.4 (in place 5.1 → 4.0; u8 18.5 → 14.6
-//! with the byte-pair table, less with the fixed-point gain), CLAHE-Lab 191 → 132 → 66.4,
-//! min_filter_r7 24.7 → 8.6, box_mean_r20 21.7 → 22.3 (bands of fixed height, so that the result
-//! does not depend on the thread count). Session 4's figures are of the loops under
-//! `util::dispatch` on its AVX2 path (valgrind hides AVX-512; the machine runs the AVX-512 one).
-//!
-//! Session 6 (2026-12-20, DCP only; the host shared with other builds, load 2–5 on 2 cores):
-//! the fast guided filter's low-resolution loops under `util::dispatch`, the box filter's
-//! running sums split into vectorised loops around the one serial chain, and its samples taken
-//! inside the raw-transmission pass. Criterion medians, base and new run alternately, 8 runs
-//! each (median of the runs, fastest run): dcp_guided_color 14.3, 13.0 → 14.2, 12.2 (no gain
-//! beyond the noise: the allocating form stays bound by clearing and memory traffic),
-//! dcp_guided_color_into 13.0, 11.3 → 11.2, 9.9, dcp_guided_gray 16.3, 11.8 → 12.4, 10.3.
-//! Instructions a pixel (as above, same session): DCP 67.8 → 55.3
-//! (into 63.8 → 51.5), dcp_guided_gray 45.5 → 42.3. Outputs unchanged bit for bit.
+//! The measured medians and instruction counts are in docs/measurements.md ("Enhancement
+//! kernels").
 //!
 //! Memory: each algorithm returns freshly allocated planes (8 MB each at this size). glibc
 //! returns freed memory above its trim threshold to the kernel, so every iteration would

@@ -1,6 +1,6 @@
 //! Colour correction in Ruderman's lαβ space (G. Bianco, M. Muzzupappa, F. Bruno, R. Garcia,
 //! L. Neumann, "A new color correction method for underwater imaging", ISPRS Archives XL-5/W5,
-//! 2015 — the "seed" paper of the issue).
+//! 2015).
 //!
 //! Steps (the paper's): RGB → LMS (the matrix of Reinhard et al., "Color transfer between
 //! images", IEEE CG&A 2001) → log → lαβ (D. Ruderman, T. Cronin, C. Chiao, JOSA A 15, 1998:
