@@ -69,16 +69,35 @@ impl Ctx<'_> {
         }
     }
 
-    fn spectrum_by_name(&self, key: &str, name: &str) -> Result<Spectrum, RenderError> {
-        illuminant::by_name(name).map(illuminant::normalized).ok_or_else(|| {
-            self.err(
-                key,
-                format!(
-                    "unknown spectrum '{name}' (d65, halogen, blackbody-<K>, {})",
-                    illuminant::LED_NAMES.join(", ")
-                ),
-            )
-        })
+    /// An emission spectrum, normalised ([`illuminant::normalized`]).
+    fn emission_spectrum(&self, key: &str, spec: &EmissionSpectrum) -> Result<Spectrum, RenderError> {
+        let spectrum = match spec {
+            EmissionSpectrum::Named(name) => illuminant::by_name(name).ok_or_else(|| {
+                self.err(
+                    key,
+                    format!(
+                        "unknown spectrum '{name}' (d65, flat, halogen, blackbody-<K>, {}, or a table \
+                         {{ wavelengths, values }})",
+                        illuminant::LED_NAMES.join(", ")
+                    ),
+                )
+            })?,
+            EmissionSpectrum::Table { wavelengths, values } => {
+                let table = PiecewiseLinear {
+                    wavelengths: wavelengths.clone(),
+                    values: values.clone(),
+                };
+                table.validate().map_err(|e| self.err(key, e.to_string()))?;
+                if let Some(v) = values.iter().find(|v| !(**v >= 0.0)) {
+                    return Err(self.err(format!("{key}.values"), format!("{v} must be non-negative")));
+                }
+                Spectrum::Tabulated(table)
+            }
+        };
+        if !(spectrum.luminance_mean() > 0.0) {
+            return Err(self.err(key, "the spectrum has no visible power (380–720 nm)"));
+        }
+        Ok(illuminant::normalized(spectrum))
     }
 
     fn coefficient(&self, key: &str, spec: &SpectrumSpec) -> Result<Spectrum, RenderError> {
@@ -436,7 +455,7 @@ fn build_lights(
                 Light::Point {
                     position: cam_to_world_p(*position, *frame),
                     intensity: *intensity,
-                    spectrum: ctx.spectrum_by_name(&format!("{key}.spectrum"), spectrum)?,
+                    spectrum: ctx.emission_spectrum(&format!("{key}.spectrum"), spectrum)?,
                 }
             }
             LightSection::Spot {
@@ -465,7 +484,7 @@ fn build_lights(
                     intensity: *intensity,
                     cos_inner: inner_angle_deg.to_radians().cos(),
                     cos_outer: outer_angle_deg.to_radians().cos(),
-                    spectrum: ctx.spectrum_by_name(&format!("{key}.spectrum"), spectrum)?,
+                    spectrum: ctx.emission_spectrum(&format!("{key}.spectrum"), spectrum)?,
                 }
             }
             LightSection::Directional {
@@ -492,7 +511,7 @@ fn build_lights(
                 Light::Directional {
                     direction: d,
                     irradiance: *irradiance,
-                    spectrum: ctx.spectrum_by_name(&format!("{key}.spectrum"), spectrum)?,
+                    spectrum: ctx.emission_spectrum(&format!("{key}.spectrum"), spectrum)?,
                 }
             }
         };
@@ -528,7 +547,7 @@ fn build_objects(ctx: &Ctx, objects: &[ObjectSection]) -> Result<Objects, Render
                 }
                 emissions.push(Emission {
                     radiance: e.radiance,
-                    spectrum: ctx.spectrum_by_name(&format!("{key}.emission.spectrum"), &e.spectrum)?,
+                    spectrum: ctx.emission_spectrum(&format!("{key}.emission.spectrum"), &e.spectrum)?,
                     two_sided: e.two_sided,
                 });
                 Some(emissions.len() - 1)
@@ -906,8 +925,23 @@ fn sun_sky(
     if !time_s.is_finite() {
         return Err(ctx.err("surface.time_s", format!("{time_s} must be finite")));
     }
-    let index = WaterIndex::SEA_WATER;
     let surface = desc.surface.clone().unwrap_or_default();
+    let index = WaterIndex {
+        water: surface.water_index,
+    };
+    if let Err(e) = surface.water_index.validate() {
+        return Err(ctx.err("surface.water_index", e.to_string()));
+    }
+    let n_min = (380..=720)
+        .step_by(10)
+        .map(|l| index.relative(l as f32))
+        .fold(f32::INFINITY, f32::min);
+    if !(n_min > 1.0) {
+        return Err(ctx.err(
+            "surface.water_index",
+            format!("the water's index must exceed air's over 380–720 nm (relative index {n_min})"),
+        ));
+    }
     if surface.waves == WavesKind::Flat || flat {
         if desc.surface.is_some() && !flat && surface.waves == WavesKind::Flat && desc.caustics.is_some() {
             return Err(ctx.err(

@@ -129,6 +129,8 @@ pub struct SurfaceSection {
     pub jonswap_gamma: f32,
     /// Time of the surface, seconds (a sequence adds frame / fps).
     pub time_s: f32,
+    /// The water's refractive index at the surface (sea water at 15 °C, 35 PSU by default).
+    pub water_index: turbid_core::refractive_index::RefractiveIndex,
 }
 
 impl Default for SurfaceSection {
@@ -143,6 +145,7 @@ impl Default for SurfaceSection {
             fetch_km: 10.0,
             jonswap_gamma: crate::sun::waves::JONSWAP_GAMMA,
             time_s: 0.0,
+            water_index: turbid_core::refractive_index::RefractiveIndex::SEA_WATER,
         }
     }
 }
@@ -413,9 +416,9 @@ pub enum LightSection {
         position: [f32; 3],
         /// Intensity, W/sr.
         intensity: f32,
-        /// Emission spectrum name (see `illuminant::by_name`).
+        /// Emission spectrum (see [`EmissionSpectrum`]).
         #[serde(default = "d65")]
-        spectrum: String,
+        spectrum: EmissionSpectrum,
         /// Frame of `position`.
         #[serde(default)]
         frame: LightFrame,
@@ -432,9 +435,9 @@ pub enum LightSection {
         inner_angle_deg: f32,
         /// Half-angle beyond which there is no light, degrees.
         outer_angle_deg: f32,
-        /// Emission spectrum name.
+        /// Emission spectrum.
         #[serde(default = "d65")]
-        spectrum: String,
+        spectrum: EmissionSpectrum,
         /// Frame of `position` and `direction`.
         #[serde(default)]
         frame: LightFrame,
@@ -445,9 +448,9 @@ pub enum LightSection {
         direction: [f32; 3],
         /// Irradiance normal to the beam just below the surface, W/m².
         irradiance: f32,
-        /// Emission spectrum name.
+        /// Emission spectrum.
         #[serde(default = "d65")]
-        spectrum: String,
+        spectrum: EmissionSpectrum,
     },
 }
 
@@ -458,8 +461,26 @@ fn target_light() -> [f32; 3] {
     [0.8; 3]
 }
 
-fn d65() -> String {
-    "d65".into()
+fn d65() -> EmissionSpectrum {
+    EmissionSpectrum::Named("d65".into())
+}
+
+/// The emission spectrum of a light or an emitting surface: a name or a measured table, used
+/// normalised (see [`crate::illuminant`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EmissionSpectrum {
+    /// `d65`, `halogen`, `blackbody-<K>`, a CIE LED illuminant (`led-b1` …) or `flat` (equal
+    /// energy).
+    Named(String),
+    /// A measured spectrum: relative power at wavelengths in nm (strictly increasing), linearly
+    /// interpolated and held constant beyond the ends.
+    Table {
+        /// Wavelengths, nm.
+        wavelengths: Vec<f32>,
+        /// Relative power, non-negative.
+        values: Vec<f32>,
+    },
 }
 
 /// A surface's material.
@@ -546,9 +567,9 @@ fn one() -> f32 {
 pub struct EmissionSpec {
     /// Radiance, W/(m² sr).
     pub radiance: f32,
-    /// Spectrum name.
+    /// Emission spectrum.
     #[serde(default = "d65")]
-    pub spectrum: String,
+    pub spectrum: EmissionSpectrum,
     /// Whether both faces emit.
     #[serde(default)]
     pub two_sided: bool,

@@ -32,12 +32,16 @@ pub fn d65() -> Spectrum {
     column(D65_CSV, 1)
 }
 
-/// An emission spectrum by name: `d65`, `led-b1` … `led-v2` (CIE LED illuminants), `halogen`
-/// (a 3200 K black body) or `blackbody-<kelvin>`; `None` for an unknown name.
+/// An emission spectrum by name: `d65`, `flat` (equal energy), `led-b1` … `led-v2` (CIE LED
+/// illuminants), `halogen` (a 3200 K black body) or `blackbody-<kelvin>`; `None` for an unknown
+/// name.
 pub fn by_name(name: &str) -> Option<Spectrum> {
     let lower = name.to_ascii_lowercase();
     if lower == "d65" {
         return Some(d65());
+    }
+    if lower == "flat" {
+        return Some(Spectrum::constant(1.0));
     }
     if lower == "halogen" {
         return Some(Spectrum::Blackbody { kelvin: 3200.0 });
