@@ -10,6 +10,40 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More diagnostics: `-v` debug, `-vv` trace (`RUST_LOG` overrides both flags).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Only warnings and errors.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+}
+
+/// Installs the logger the library crates report through: progress and diagnostics on stderr,
+/// a level prefix on warnings and errors only.
+fn init_logger(cli: &Cli) {
+    use std::io::Write;
+    let level = match (cli.quiet, cli.verbose) {
+        (true, _) => log::LevelFilter::Warn,
+        (false, 0) => log::LevelFilter::Info,
+        (false, 1) => log::LevelFilter::Debug,
+        _ => log::LevelFilter::Trace,
+    };
+    env_logger::Builder::new()
+        .filter_level(level)
+        .parse_default_env()
+        .format(|buf, record| match record.level() {
+            log::Level::Info => writeln!(buf, "{}", record.args()),
+            log::Level::Warn => writeln!(buf, "warning: {}", record.args()),
+            log::Level::Error => writeln!(buf, "error: {}", record.args()),
+            l => writeln!(
+                buf,
+                "[{} {}] {}",
+                l.as_str().to_lowercase(),
+                record.target(),
+                record.args()
+            ),
+        })
+        .init();
 }
 
 #[derive(Subcommand)]
@@ -36,6 +70,7 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    init_logger(&cli);
     let result = match &cli.command {
         Command::Render(args) => commands::render::run(args),
         Command::Bench(args) => commands::bench::run(args),

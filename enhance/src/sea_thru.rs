@@ -188,18 +188,16 @@ pub fn fit_backscatter(points: &[(f64, f64)]) -> [f64; 4] {
     } else {
         full.0
     };
-    if std::env::var_os("SEA_THRU_DEBUG").is_some() {
-        eprintln!(
-            "backscatter fit: two-term {:?} rms {:.5}, backscatter only {:?} rms {:.5}, \
-             direct only {:?} rms {:.5}, limit {lim:.5} -> {pick:?}",
-            full.0,
-            rms(full.1),
-            back.0,
-            rms(back.1),
-            direct.0,
-            rms(direct.1)
-        );
-    }
+    log::debug!(
+        "backscatter fit: two-term {:?} rms {:.5}, backscatter only {:?} rms {:.5}, \
+         direct only {:?} rms {:.5}, limit {lim:.5} -> {pick:?}",
+        full.0,
+        rms(full.1),
+        back.0,
+        rms(back.1),
+        direct.0,
+        rms(direct.1)
+    );
     pick
 }
 
@@ -316,13 +314,11 @@ pub fn sea_thru(rgb: [&[f32]; 3], z: &[f32], w: usize, h: usize, prm: &SeaThruPa
             let mut coarse: Vec<f64> = data.iter().map(|&(zz, l)| l / zz).collect();
             coarse.sort_by(f64::total_cmp);
             let med = coarse[coarse.len() / 2].max(1e-3);
-            if std::env::var_os("SEA_THRU_DEBUG").is_some() {
-                eprintln!(
-                    "channel {c}: coarse beta_D median {med}, quartiles {} {}",
-                    coarse[coarse.len() / 4],
-                    coarse[3 * coarse.len() / 4]
-                );
-            }
+            log::debug!(
+                "channel {c}: coarse beta_D median {med}, quartiles {} {}",
+                coarse[coarse.len() / 4],
+                coarse[3 * coarse.len() / 4]
+            );
             let lo = [0.0, -5.0, 0.0, -5.0];
             let hi = [10.0, 0.0, 10.0, 0.0];
             let mut best = ([med, 0.0, 0.0, 0.0], f64::INFINITY);
@@ -337,9 +333,7 @@ pub fn sea_thru(rgb: [&[f32]; 3], z: &[f32], w: usize, h: usize, prm: &SeaThruPa
                     best = r;
                 }
             }
-            if std::env::var_os("SEA_THRU_DEBUG").is_some() {
-                eprintln!("channel {c}: fit {:?} cost {}", best.0, best.1);
-            }
+            log::debug!("channel {c}: fit {:?} cost {}", best.0, best.1);
             best.0
         })
         .collect();

@@ -239,7 +239,7 @@ fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
     };
     let started = std::time::Instant::now();
     let report = run_quality(&options, |line| {
-        eprintln!("[{:>6.0} s] {line}", started.elapsed().as_secs_f64());
+        log::info!("[{:>6.0} s] {line}", started.elapsed().as_secs_f64());
     })?;
     print!("{}", turbid_eval::quality::markdown(&report));
     println!(
@@ -263,7 +263,7 @@ fn run_suite(suite: &str, args: &BenchArgs) -> anyhow::Result<()> {
     let results = run_with_threads(args.threads, || turbid_eval::runner::run_bench(&options))??;
     print!("{}", turbid_eval::report::terminal_summary(&results));
     if !results.failures.is_empty() {
-        eprintln!("{} failures (listed in the report)", results.failures.len());
+        log::warn!("{} failures (listed in the report)", results.failures.len());
     }
     println!(
         "suite {} in {:.1} s; results {}; report {}",

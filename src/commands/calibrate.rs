@@ -194,7 +194,7 @@ fn read_inputs(args: &CalibrateArgs) -> anyhow::Result<Inputs> {
                 views.push(view);
             }
             Err(reason) => {
-                eprintln!("{}: board not detected: {reason}", path.display());
+                log::warn!("{}: board not detected: {reason}", path.display());
                 failed.push(json!({ "view": path.display().to_string(), "reason": reason.to_string() }));
             }
         }

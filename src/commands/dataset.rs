@@ -121,7 +121,7 @@ fn render(args: &DatasetArgs) -> anyhow::Result<()> {
     let shard = match args.shard {
         Some(s) => Some(s),
         None => shard_from_environment(|k| std::env::var(k).ok(), args.shard_count, args.shard_base)?.map(|a| {
-            eprintln!("shard {}/{} (from {})", a.shard.index, a.shard.count, a.source);
+            log::info!("shard {}/{} (from {})", a.shard.index, a.shard.count, a.source);
             a.shard
         }),
     };

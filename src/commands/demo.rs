@@ -26,7 +26,7 @@ pub struct DemoArgs {
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let tiny = args.tiny || std::env::var("TURBID_DEMO_TINY").is_ok_and(|v| v == "1");
     let suite = if tiny { Suite::Tiny } else { Suite::Full };
-    eprintln!(
+    log::info!(
         "turbid demo: rendering the {} suite into {} (reused on a second run), then enhancing, calibrating and scoring",
         suite.name(),
         args.out.display()

@@ -54,7 +54,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             let export = write_mitsuba(scene, out, &options)
                 .with_context(|| format!("exporting {} to Mitsuba", scene.display()))?;
             for u in &export.unsupported {
-                eprintln!("warning: {u}");
+                log::warn!("{u}");
             }
             println!(
                 "wrote {} and {} file(s) beside it ({} warning(s))",

@@ -20,22 +20,13 @@ pub const J_ERROR_FULL_SCALE: f64 = 30.0;
 /// The heat map's |t̂ − t| at full scale.
 pub const T_ERROR_FULL_SCALE: f64 = 0.5;
 
-/// viridis at 0, 0.25, 0.5, 0.75, 1 (sRGB 8-bit).
-const VIRIDIS: [[f64; 3]; 5] = [
-    [68.0, 1.0, 84.0],
-    [59.0, 82.0, 139.0],
-    [33.0, 145.0, 140.0],
-    [94.0, 201.0, 98.0],
-    [253.0, 231.0, 37.0],
-];
-
-/// The colour of `v` in [0, 1] (clamped) on the viridis map.
+/// The colour of `v` in [0, 1] (clamped; NaN at the top) on the viridis map (plotters' eight
+/// control points of matplotlib's map, linearly interpolated).
 pub fn viridis(v: f64) -> [u8; 3] {
+    use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
     let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 1.0 };
-    let x = v * 4.0;
-    let i = (x.floor() as usize).min(3);
-    let f = x - i as f64;
-    [0, 1, 2].map(|c| (VIRIDIS[i][c] + f * (VIRIDIS[i + 1][c] - VIRIDIS[i][c])).round() as u8)
+    let c = ViridisRGB.get_color_normalized(v, 0.0, 1.0);
+    [c.0, c.1, c.2]
 }
 
 fn io(path: &Path) -> impl FnOnce(turbid_core::CoreError) -> RunError + '_ {
@@ -152,12 +143,28 @@ pub fn showcase_algorithm(
 mod tests {
     use super::*;
 
+    /// matplotlib's viridis (`_cm_listed._viridis_data`, 256 entries) at 0, ¼, ½, ¾ and 1, in
+    /// 8-bit sRGB: the interpolated map stays within 3 levels of it.
     #[test]
-    fn viridis_ends_and_middle_are_the_published_colours() {
-        assert_eq!(viridis(0.0), [68, 1, 84]);
-        assert_eq!(viridis(0.5), [33, 145, 140]);
-        assert_eq!(viridis(1.0), [253, 231, 37]);
-        assert_eq!(viridis(7.0), [253, 231, 37]);
-        assert_eq!(viridis(f64::NAN), [253, 231, 37]);
+    fn viridis_follows_matplotlibs_map() {
+        let published = [
+            (0.0, [68, 1, 84]),
+            (0.25, [59, 82, 139]),
+            (0.5, [33, 145, 140]),
+            (0.75, [94, 201, 98]),
+            (1.0, [253, 231, 37]),
+        ];
+        for (v, rgb) in published {
+            let c = viridis(v);
+            for k in 0..3 {
+                assert!(
+                    (c[k] as i32 - rgb[k]).abs() <= 3,
+                    "viridis({v}) = {c:?}, matplotlib {rgb:?}"
+                );
+            }
+        }
+        assert_eq!(viridis(7.0), viridis(1.0));
+        assert_eq!(viridis(f64::NAN), viridis(1.0));
+        assert_eq!(viridis(-1.0), viridis(0.0));
     }
 }

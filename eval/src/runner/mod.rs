@@ -137,7 +137,7 @@ fn select(names: &Option<Vec<String>>) -> Result<(Vec<Algorithm>, Vec<&'static s
 
 fn say(progress: bool, msg: &str) {
     if progress {
-        eprintln!("{msg}");
+        log::info!("{msg}");
     }
 }
 
