@@ -69,6 +69,10 @@ enum Command {
 }
 
 fn main() {
+    // Output piped into a reader that stops early (`| head`) ends the process quietly, as for
+    // any Unix tool, instead of a panic in println!; files are written atomically, so a killed
+    // run leaves none half-written.
+    sigpipe::reset();
     let cli = Cli::parse();
     init_logger(&cli);
     let result = match &cli.command {
