@@ -2,29 +2,15 @@
 //! threads, recorded in `results.json` and printed in the reports so that timings are read
 //! against the machine that made them.
 
-use std::process::Command;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use crate::results::Environment;
 
-/// The git commit of the working directory (`git rev-parse HEAD`, with `-dirty` when the tree
-/// has uncommitted changes to tracked files), or `unknown` without git or a repository.
+/// The git commit Turbid was built from (`git rev-parse HEAD` of the source tree at build time,
+/// with `-dirty` when tracked files differed from it; `unknown` without git), recorded by
+/// `eval/build.rs`: the binary's provenance, whatever folder it runs in.
 pub fn git_commit() -> String {
-    let run = |args: &[&str]| {
-        Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match run(&["rev-parse", "HEAD"]) {
-        Some(c) if !c.is_empty() => {
-            let dirty = run(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-            if dirty { format!("{c}-dirty") } else { c }
-        }
-        _ => "unknown".into(),
-    }
+    env!("TURBID_GIT_COMMIT").to_string()
 }
 
 fn hostname() -> String {

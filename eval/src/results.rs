@@ -36,7 +36,7 @@ pub struct Score {
 pub struct Environment {
     /// Turbid's version.
     pub turbid_version: String,
-    /// `git rev-parse HEAD` of the working directory, or `unknown`.
+    /// The git commit Turbid was built from (`-dirty` with uncommitted changes), or `unknown`.
     pub git_commit: String,
     /// The host name.
     pub hostname: String,
