@@ -26,6 +26,8 @@ enum Command {
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Render a dataset from a spec: frames, ground truth and a manifest with checksums.
     Dataset(commands::dataset::DatasetArgs),
+    /// Score any method's outputs on a dataset, beside the built-in algorithms with --with-builtin.
+    Score(commands::score::ScoreArgs),
     /// The regression gate: compare a run's results with a baseline; non-zero exit on a regression.
     Regress(commands::regress::RegressArgs),
     /// The main job: render the default suite, enhance, calibrate, score and write the report.
@@ -43,6 +45,7 @@ fn main() {
         Command::Water(args) => commands::water::run(args),
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Dataset(args) => commands::dataset::run(args),
+        Command::Score(args) => commands::score::run(args),
         Command::Regress(args) => commands::regress::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Export(args) => commands::export::run(args),

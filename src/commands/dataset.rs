@@ -3,6 +3,9 @@
 //! inside a Slurm array task or a Kubernetes Indexed Job pod the shard comes from the environment.
 //! `turbid dataset plan SPEC --shards N`: the shard list and a core-hour estimate.
 //! `turbid dataset merge DIR... [--out DIR]`: the shards' manifests merged into `manifest.json`.
+//! `turbid dataset SPEC --out DIR --layout paired` and `turbid dataset export DIR --layout paired
+//! [--out DIR]`: also the paired folders (`input/`, `reference/`, split files, `metadata.jsonl`;
+//! turbid-eval's [`turbid_eval::runner::paired`]).
 
 use std::path::PathBuf;
 
@@ -44,6 +47,11 @@ pub struct DatasetArgs {
     /// Worker threads (default: one per core). The output does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// `paired`: also write input/, reference/ (8-bit sRGB PNGs of I and J), train.txt, val.txt,
+    /// test.txt and metadata.jsonl into --out once every frame is rendered (not with a shard:
+    /// run `turbid dataset export` on the merged folder).
+    #[arg(long, default_value = "turbid", value_parser = ["turbid", "paired"])]
+    pub layout: String,
 }
 
 /// The subcommands of `turbid dataset`.
@@ -66,6 +74,24 @@ pub enum DatasetCommand {
     /// re-renders their shard, with a non-zero exit and nothing written. Files of folders other
     /// than --out are copied into it. The manifest is written to a temporary name and renamed.
     Merge(MergeArgs),
+    /// Write another layout of a rendered dataset: `--layout paired` writes input/, reference/
+    /// (8-bit sRGB PNGs of I and of J, the clean image), train.txt, val.txt, test.txt (a
+    /// deterministic split by the SHA-256 of the frame names) and metadata.jsonl (Hugging Face
+    /// ImageFolder's `file_name`, with `reference_file_name`, the split and the sampled settings).
+    Export(ExportArgs),
+}
+
+/// Arguments of `turbid dataset export`.
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// The dataset folder (with its manifest.json).
+    pub dir: PathBuf,
+    /// The layout to write.
+    #[arg(long, value_parser = ["paired"])]
+    pub layout: String,
+    /// Where to write it (default: the dataset folder itself).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `turbid dataset plan`.
@@ -106,6 +132,7 @@ pub fn run(args: &DatasetArgs) -> anyhow::Result<()> {
     match &args.command {
         Some(DatasetCommand::Plan(p)) => plan(p),
         Some(DatasetCommand::Merge(m)) => merge_run(m),
+        Some(DatasetCommand::Export(e)) => export(e),
         None => render(args),
     }
 }
@@ -125,6 +152,12 @@ fn render(args: &DatasetArgs) -> anyhow::Result<()> {
             a.shard
         }),
     };
+    let paired = args.layout == "paired";
+    if paired && shard.is_some() {
+        anyhow::bail!(
+            "--layout paired needs every frame: render the shards, merge them, then run `turbid dataset export DIR --layout paired`"
+        );
+    }
     let plan = DatasetPlan::load(spec)?;
     let report = generate(
         &plan,
@@ -150,6 +183,25 @@ fn render(args: &DatasetArgs) -> anyhow::Result<()> {
         per_frame,
         report.manifest.display()
     );
+    if paired {
+        print_paired(&turbid_eval::runner::paired::export(out, out)?);
+    }
+    Ok(())
+}
+
+fn print_paired(s: &turbid_eval::runner::paired::PairedSummary) {
+    println!(
+        "paired layout in {}: {} train, {} val, {} test; metadata.jsonl",
+        s.dir.display(),
+        s.counts[0],
+        s.counts[1],
+        s.counts[2]
+    );
+}
+
+fn export(args: &ExportArgs) -> anyhow::Result<()> {
+    let out = args.out.as_ref().unwrap_or(&args.dir);
+    print_paired(&turbid_eval::runner::paired::export(&args.dir, out)?);
     Ok(())
 }
 

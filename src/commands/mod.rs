@@ -8,4 +8,5 @@ pub mod enhance;
 pub mod export;
 pub mod regress;
 pub mod render;
+pub mod score;
 pub mod water;

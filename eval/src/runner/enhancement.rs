@@ -192,7 +192,8 @@ pub fn score(
     m
 }
 
-fn record(
+/// The record of one (frame, algorithm) with its scores.
+pub fn record(
     frame: &Frame,
     dataset: &str,
     algorithm: &str,
@@ -307,7 +308,7 @@ pub fn run_single(
 
 /// Adds `psnr_flicker_free` (the image against the frame's flicker-free truth) where the frame
 /// has that truth.
-fn score_flicker(
+pub fn score_flicker(
     frame: &Frame,
     image: &Image,
     metrics: &mut BTreeMap<String, f64>,

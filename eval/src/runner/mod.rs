@@ -18,6 +18,8 @@
 pub mod calibration;
 pub mod datasets;
 pub mod enhancement;
+pub mod paired;
+pub mod predictions;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -180,32 +182,7 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     }
     let render_s = t_render.elapsed().as_secs_f64();
 
-    let mut results = BenchResults {
-        format: RESULTS_FORMAT.into(),
-        suite: options.suite.name().into(),
-        environment,
-        datasets: prepared
-            .iter()
-            .map(|p| DatasetRun {
-                name: p.name.clone(),
-                role: p.role.as_str().into(),
-                dir: p.dir.display().to_string(),
-                frames: p.manifest.frames.len(),
-                spec_sha256: p.manifest.spec_sha256.clone(),
-                rendered: p.rendered,
-                render_seconds: p.render_seconds,
-            })
-            .collect(),
-        enhancement: Vec::new(),
-        aggregates: Vec::new(),
-        detection: Vec::new(),
-        calibration: Vec::new(),
-        scores: Default::default(),
-        timings: Timings::default(),
-        failures: Vec::new(),
-        showcase: Vec::new(),
-        plots: Vec::new(),
-    };
+    let mut results = empty_results(options.suite.name(), environment, &prepared.iter().collect::<Vec<_>>());
 
     let t_enh = Instant::now();
     for p in prepared.iter().filter(|p| p.role != Role::Calibration) {
@@ -253,6 +230,40 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     results.timings.total_s = start.elapsed().as_secs_f64();
     write_all(&results, out)?;
     Ok(results)
+}
+
+/// Results with the run's datasets and nothing scored yet.
+pub(crate) fn empty_results(
+    suite: &str,
+    environment: crate::results::Environment,
+    prepared: &[&Prepared],
+) -> BenchResults {
+    BenchResults {
+        format: RESULTS_FORMAT.into(),
+        suite: suite.into(),
+        environment,
+        datasets: prepared
+            .iter()
+            .map(|p| DatasetRun {
+                name: p.name.clone(),
+                role: p.role.as_str().into(),
+                dir: p.dir.display().to_string(),
+                frames: p.manifest.frames.len(),
+                spec_sha256: p.manifest.spec_sha256.clone(),
+                rendered: p.rendered,
+                render_seconds: p.render_seconds,
+            })
+            .collect(),
+        enhancement: Vec::new(),
+        aggregates: Vec::new(),
+        detection: Vec::new(),
+        calibration: Vec::new(),
+        scores: Default::default(),
+        timings: Timings::default(),
+        failures: Vec::new(),
+        showcase: Vec::new(),
+        plots: Vec::new(),
+    }
 }
 
 /// Writes `results.json`, `report.md` and `report.html` of `results` into `out`.
