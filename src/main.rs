@@ -46,13 +46,28 @@ fn main() {
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Dataset(args) => commands::dataset::run(args),
         Command::Score(args) => commands::score::run(args),
-        Command::Regress(args) => commands::regress::run(args),
+        Command::Regress(args) => regress(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Export(args) => commands::export::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {}", error_message(&err));
         std::process::exit(1);
+    }
+}
+
+/// The gate's exit status: 0 passed, 1 regressed, 2 could not compare.
+fn regress(args: &commands::regress::RegressArgs) -> anyhow::Result<()> {
+    match commands::regress::run(args) {
+        Ok(commands::regress::Verdict::Passed) => Ok(()),
+        Ok(commands::regress::Verdict::Regressed(msg)) => {
+            eprintln!("error: {msg}");
+            std::process::exit(1);
+        }
+        Err(err) => {
+            eprintln!("error: could not compare: {}", error_message(&err));
+            std::process::exit(2);
+        }
     }
 }
 

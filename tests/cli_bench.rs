@@ -67,10 +67,36 @@ fn the_gate_fails_on_a_worsened_result_in_either_direction() {
     let dir = tempfile::tempdir().expect("tempdir");
     // Higher is better: PSNR 0.5 dB lower (tolerance 0.05 dB).
     let key = "enhance/enhance-small/dcp/all/psnr";
-    let o = regress(&edited(dir.path(), key, Some(&|v| v - 0.5)), &[]);
-    assert!(!o.status.success(), "{}", text(&o));
+    let worse = edited(dir.path(), key, Some(&|v| v - 0.5));
+    let o = regress(&worse, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("WORSE") && t.contains(key) && t.contains("1 worse"), "{t}");
+    // The same verdict for CI: JUnit XML (one failing test case) and JSON, exit status 1.
+    let junit = dir.path().join("gate.xml");
+    let o = regress(&worse, &["--format", "junit", "--report", junit.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("failures=\"1\"") && xml.contains("<failure type=\"WORSE\""),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("classname=\"enhance.enhance-small.dcp.all\" name=\"psnr\""),
+        "{xml}"
+    );
+    let o = regress(&worse, &["--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(
+        (v["passed"].as_bool(), v["counts"]["worse"].as_u64()),
+        (Some(false), Some(1))
+    );
+    let o = regress(&baseline(), &["--format", "markdown"]);
+    assert!(
+        o.status.success() && text(&o).contains("**Regression gate passed**"),
+        "{}",
+        text(&o)
+    );
     // Lower is better: the flat-port re-projection error at 2 m doubled.
     let key = "calib/calib-flatport/flatport/reprojection_px@2 m";
     let o = regress(&edited(dir.path(), key, Some(&|v| 2.0 * v + 0.05)), &[]);
@@ -111,9 +137,23 @@ fn a_tolerance_file_changes_the_verdict_and_bad_files_are_refused() {
     let o = regress(&worse, &["--tolerance", bad.to_str().expect("utf-8")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("psnrr"), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // Could not compare: exit status 2, naming the file.
     let o = regress(&dir.path().join("nope.json"), &[]);
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("nope.json"), "{}", text(&o));
+    let empty = dir.path().join("empty.json");
+    std::fs::write(&empty, r#"{"format": "turbid-bench/1", "scores": {}}"#).expect("write");
+    let o = regress(&empty, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("empty.json") && text(&o).contains("empty"),
+        "{}",
+        text(&o)
+    );
+    let o = regress(&baseline(), &["--format", "xml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("junit"), "{}", text(&o));
 }
 
 #[test]

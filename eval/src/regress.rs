@@ -22,6 +22,12 @@
 //! [key."calib/calib-flatport/zhang-brown/rms_px"]   # one score, overriding its metric's entry
 //! relative = 0.05
 //! ```
+//!
+//! The verdict can be written for people ([`ReportFormat::Text`], [`ReportFormat::Markdown`],
+//! e.g. a pull request comment) or for CI systems ([`ReportFormat::Json`],
+//! [`ReportFormat::Junit`]: one test case a score, a failure for each worse, unknown or
+//! (unless allowed) missing score). A results file whose `scores` are empty cannot be compared:
+//! [`read_scores`] refuses it.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -220,6 +226,187 @@ impl Comparison {
     }
 }
 
+/// How [`Comparison::render`] writes the verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReportFormat {
+    /// The aligned table of [`Comparison::table`].
+    Text,
+    /// `{ "passed", "counts": {status: n}, "changes": [{key, metric, baseline, current, change,
+    /// tolerance, status}] }`.
+    Json,
+    /// A JUnit XML `<testsuite>`: a test case a score.
+    Junit,
+    /// A Markdown summary line and table.
+    Markdown,
+}
+
+impl ReportFormat {
+    /// The format of this name (`text`, `json`, `junit`, `markdown`).
+    pub fn from_name(name: &str) -> Result<ReportFormat, RunError> {
+        match name {
+            "text" => Ok(ReportFormat::Text),
+            "json" => Ok(ReportFormat::Json),
+            "junit" => Ok(ReportFormat::Junit),
+            "markdown" | "md" => Ok(ReportFormat::Markdown),
+            other => Err(RunError::Invalid(format!(
+                "unknown report format '{other}' (text, json, junit, markdown)"
+            ))),
+        }
+    }
+}
+
+/// `&`, `<`, `>`, `"` and `'` escaped for XML text and attributes.
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+impl Comparison {
+    /// Whether a row fails the gate.
+    fn fails(status: Status, allow_missing: bool) -> bool {
+        matches!(status, Status::Worse | Status::UnknownMetric) || (status == Status::Missing && !allow_missing)
+    }
+
+    /// The verdict in `format`; `all` also lists (text, Markdown) the scores that moved within
+    /// their tolerance; JSON and JUnit always hold every score.
+    pub fn render(&self, format: ReportFormat, all: bool, allow_missing: bool) -> String {
+        let fmt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.6}"));
+        let statuses = [
+            Status::Worse,
+            Status::Missing,
+            Status::UnknownMetric,
+            Status::Better,
+            Status::New,
+            Status::Within,
+        ];
+        match format {
+            ReportFormat::Text => self.table(all),
+            ReportFormat::Json => {
+                let counts: serde_json::Map<String, serde_json::Value> = statuses
+                    .iter()
+                    .map(|s| (s.as_str().to_ascii_lowercase(), self.count(*s).into()))
+                    .collect();
+                let changes: Vec<serde_json::Value> = self
+                    .changes
+                    .iter()
+                    .map(|c| {
+                        serde_json::json!({
+                            "key": c.key,
+                            "metric": c.metric,
+                            "baseline": c.baseline,
+                            "current": c.current,
+                            "change": c.baseline.zip(c.current).map(|(a, b)| b - a),
+                            "tolerance": c.tolerance,
+                            "status": c.status.as_str().to_ascii_lowercase(),
+                        })
+                    })
+                    .collect();
+                let v = serde_json::json!({
+                    "passed": self.passed(allow_missing),
+                    "counts": counts,
+                    "changes": changes,
+                });
+                serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+            }
+            ReportFormat::Junit => {
+                let failures = self
+                    .changes
+                    .iter()
+                    .filter(|c| Self::fails(c.status, allow_missing))
+                    .count();
+                let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+                let _ = writeln!(
+                    s,
+                    "<testsuite name=\"turbid-regress\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" skipped=\"{}\">",
+                    self.changes.len(),
+                    if allow_missing { self.count(Status::Missing) } else { 0 }
+                );
+                for c in &self.changes {
+                    let (class, name) = c.key.rsplit_once('/').unwrap_or(("scores", &c.key));
+                    let _ = write!(
+                        s,
+                        "  <testcase classname=\"{}\" name=\"{}\"",
+                        xml_escape(&class.replace('/', ".")),
+                        xml_escape(name)
+                    );
+                    let detail = format!(
+                        "{} {}: baseline {}, current {}, tolerance {:.3e}",
+                        c.status.as_str(),
+                        c.key,
+                        fmt(c.baseline),
+                        fmt(c.current),
+                        c.tolerance
+                    );
+                    if Self::fails(c.status, allow_missing) {
+                        let _ = writeln!(
+                            s,
+                            ">\n    <failure type=\"{}\" message=\"{}\"/>\n  </testcase>",
+                            c.status.as_str(),
+                            xml_escape(&detail)
+                        );
+                    } else if c.status == Status::Missing {
+                        let _ = writeln!(
+                            s,
+                            ">\n    <skipped message=\"{}\"/>\n  </testcase>",
+                            xml_escape(&detail)
+                        );
+                    } else {
+                        let _ = writeln!(s, "/>");
+                    }
+                }
+                s.push_str("</testsuite>\n");
+                s
+            }
+            ReportFormat::Markdown => {
+                let mut s = String::new();
+                let _ = writeln!(
+                    s,
+                    "**Regression gate {}**: {} scores, {} worse, {} missing, {} unknown metric, {} better, {} new\n",
+                    if self.passed(allow_missing) { "passed" } else { "failed" },
+                    self.changes.len(),
+                    self.count(Status::Worse),
+                    self.count(Status::Missing),
+                    self.count(Status::UnknownMetric),
+                    self.count(Status::Better),
+                    self.count(Status::New)
+                );
+                let rows: Vec<&Change> = self
+                    .changes
+                    .iter()
+                    .filter(|c| {
+                        let moved = matches!((c.baseline, c.current), (Some(a), Some(b)) if a != b);
+                        c.status != Status::Within || (all && moved)
+                    })
+                    .collect();
+                if !rows.is_empty() {
+                    s.push_str(
+                        "| status | score | baseline | current | change | tolerance |\n|---|---|---:|---:|---:|---:|\n",
+                    );
+                    for c in rows {
+                        let delta = c
+                            .baseline
+                            .zip(c.current)
+                            .map_or("–".into(), |(a, b)| format!("{:+.6}", b - a));
+                        let _ = writeln!(
+                            s,
+                            "| {} | `{}` | {} | {} | {delta} | {:.3e} |",
+                            c.status.as_str(),
+                            c.key.replace('|', "\\|"),
+                            fmt(c.baseline),
+                            fmt(c.current),
+                            c.tolerance
+                        );
+                    }
+                }
+                s
+            }
+        }
+    }
+}
+
 /// Compares the current scores with the baseline's.
 pub fn compare(baseline: &BTreeMap<String, Score>, current: &BTreeMap<String, Score>, tol: &Tolerances) -> Comparison {
     let mut changes = Vec::new();
@@ -274,8 +461,21 @@ pub fn read_scores(path: &Path) -> Result<BTreeMap<String, Score>, RunError> {
     let scores = v
         .get("scores")
         .ok_or_else(|| RunError::Format(format!("{}: no \"scores\" (not a Turbid results file)", path.display())))?;
-    serde_json::from_value(scores.clone())
-        .map_err(|e| RunError::Format(format!("{}: malformed \"scores\": {e}", path.display())))
+    let scores: BTreeMap<String, Score> = serde_json::from_value(scores.clone())
+        .map_err(|e| RunError::Format(format!("{}: malformed \"scores\": {e}", path.display())))?;
+    if scores.is_empty() {
+        return Err(RunError::Format(format!(
+            "{}: \"scores\" is empty: nothing to compare",
+            path.display()
+        )));
+    }
+    if let Some((k, _)) = scores.iter().find(|(_, s)| !s.value.is_finite()) {
+        return Err(RunError::Format(format!(
+            "{}: scores.\"{k}\" is not a finite number",
+            path.display()
+        )));
+    }
+    Ok(scores)
 }
 
 #[cfg(test)]
@@ -335,6 +535,55 @@ mod tests {
         let cmp = compare(&base, &cur, &Tolerances::default());
         assert!(!cmp.passed(false));
         assert!(cmp.passed(true));
+    }
+
+    #[test]
+    fn every_format_carries_the_verdict() {
+        let base = scores(&[("enhance/d/dcp/all/psnr", "psnr", 30.0), ("b<&>", "ssim", 0.9)]);
+        let cur = scores(&[("enhance/d/dcp/all/psnr", "psnr", 29.0)]);
+        let cmp = compare(&base, &cur, &Tolerances::default());
+        let json: serde_json::Value = serde_json::from_str(&cmp.render(ReportFormat::Json, false, false)).unwrap();
+        assert_eq!(json["passed"], false);
+        assert_eq!(json["counts"]["worse"], 1);
+        assert_eq!(json["changes"][0]["change"], -1.0);
+        let junit = cmp.render(ReportFormat::Junit, false, false);
+        assert!(junit.contains("tests=\"2\" failures=\"2\""), "{junit}");
+        assert!(
+            junit.contains("classname=\"enhance.d.dcp.all\" name=\"psnr\""),
+            "{junit}"
+        );
+        assert!(
+            junit.contains("name=\"b&lt;&amp;&gt;\"") && !junit.contains("b<&>"),
+            "{junit}"
+        );
+        let allowed = cmp.render(ReportFormat::Junit, false, true);
+        assert!(
+            allowed.contains("failures=\"1\"") && allowed.contains("<skipped"),
+            "{allowed}"
+        );
+        let md = cmp.render(ReportFormat::Markdown, false, false);
+        assert!(
+            md.starts_with("**Regression gate failed**") && md.contains("| WORSE | `enhance/d/dcp/all/psnr`"),
+            "{md}"
+        );
+        assert_eq!(cmp.render(ReportFormat::Text, false, false), cmp.table(false));
+        assert!(ReportFormat::from_name("xml").is_err());
+    }
+
+    #[test]
+    fn empty_or_malformed_scores_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, text) in [
+            ("empty.json", r#"{"scores": {}}"#),
+            ("none.json", r#"{"suite": "quick"}"#),
+            ("bad.json", r#"{"scores": {"a": {"metric": "psnr"}}}"#),
+            ("text.json", "not json"),
+        ] {
+            let p = dir.path().join(name);
+            std::fs::write(&p, text).unwrap();
+            let e = read_scores(&p).unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
     }
 
     #[test]

@@ -1,13 +1,14 @@
 //! `turbid regress --baseline reports/baseline.json --current reports/run/results.json
-//! [--tolerance FILE]`: the regression gate. Compares every gated score of the current run with
-//! the baseline in its metric's direction, prints a table of what changed (worse, better,
-//! missing on either side), and exits non-zero when a score is worse beyond its tolerance or
-//! missing from the current run.
+//! [--tolerance FILE] [--format text|json|junit|markdown] [--report FILE]`: the regression gate.
+//! Compares every gated score of the current run with the baseline in its metric's direction
+//! and writes what changed (worse, better, missing on either side) in the format asked for, to
+//! stdout or `--report`. Exit status: 0 passed, 1 regressed (a score worse beyond its tolerance,
+//! an unknown metric, or a score missing from the current run), 2 could not compare (a missing,
+//! malformed or empty results file, a bad tolerance file).
 
 use std::path::PathBuf;
 
-use anyhow::bail;
-use turbid_eval::regress::{Tolerances, compare, read_scores};
+use turbid_eval::regress::{ReportFormat, Status, Tolerances, compare, read_scores};
 
 /// The tolerances used when no file is given (`reports/tolerance.toml`, embedded).
 pub const DEFAULT_TOLERANCES: &str = include_str!("../../reports/tolerance.toml");
@@ -30,10 +31,26 @@ pub struct RegressArgs {
     /// Do not fail on scores missing from the current run (e.g. a run of a subset of algorithms).
     #[arg(long)]
     pub allow_missing: bool,
+    /// How to write the verdict: text (a table), json, junit (XML, a test case a score) or
+    /// markdown.
+    #[arg(long, default_value = "text")]
+    pub format: String,
+    /// Write the verdict to this file instead of stdout (the summary line still goes to stderr).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
 }
 
-/// Runs the gate.
-pub fn run(args: &RegressArgs) -> anyhow::Result<()> {
+/// What the gate decided.
+pub enum Verdict {
+    /// Every score within tolerance or better.
+    Passed,
+    /// A regression; the message says which.
+    Regressed(String),
+}
+
+/// Runs the gate: `Err` when the runs could not be compared.
+pub fn run(args: &RegressArgs) -> anyhow::Result<Verdict> {
+    let format = ReportFormat::from_name(&args.format)?;
     let tol = match &args.tolerance {
         Some(p) => Tolerances::read(p)?,
         None => Tolerances::parse(DEFAULT_TOLERANCES, "reports/tolerance.toml (embedded)")?,
@@ -41,17 +58,25 @@ pub fn run(args: &RegressArgs) -> anyhow::Result<()> {
     let baseline = read_scores(&args.baseline)?;
     let current = read_scores(&args.current)?;
     let cmp = compare(&baseline, &current, &tol);
-    print!("{}", cmp.table(args.all));
+    let text = cmp.render(format, args.all, args.allow_missing);
+    match &args.report {
+        Some(p) => std::fs::write(p, text).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?,
+        None => print!("{text}"),
+    }
     if !cmp.passed(args.allow_missing) {
-        bail!(
+        return Ok(Verdict::Regressed(format!(
             "regression gate failed: {} worse beyond tolerance, {} missing, {} with an unknown metric ({} vs {})",
-            cmp.count(turbid_eval::regress::Status::Worse),
-            cmp.count(turbid_eval::regress::Status::Missing),
-            cmp.count(turbid_eval::regress::Status::UnknownMetric),
+            cmp.count(Status::Worse),
+            cmp.count(Status::Missing),
+            cmp.count(Status::UnknownMetric),
             args.current.display(),
             args.baseline.display()
-        );
+        )));
     }
-    println!("regression gate passed");
-    Ok(())
+    if format == ReportFormat::Text && args.report.is_none() {
+        println!("regression gate passed");
+    } else {
+        eprintln!("regression gate passed");
+    }
+    Ok(Verdict::Passed)
 }
