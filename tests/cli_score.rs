@@ -206,6 +206,60 @@ fn the_paired_layout_holds_every_frame_once_and_scores_like_the_turbid_layout() 
         let png = image::open(ds.join(format!("reference/{name}.png"))).unwrap().to_rgb8();
         assert_eq!(png.into_raw(), clean.to_srgb8().unwrap(), "{name}");
     }
+    // The true poses as a COLMAP model: each camera centre is the sampled camera.position, and
+    // the optical axis passes through camera.look_at (both from the manifest, not the sidecar).
+    let r = turbid()
+        .args(["dataset", "export", ds.to_str().unwrap(), "--layout", "colmap"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let images: Vec<String> = lines(&ds.join("colmap/images.txt"))
+        .into_iter()
+        .filter(|l| !l.starts_with('#'))
+        .collect();
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(ds.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(images.len(), 6, "{images:?}");
+    for (k, f) in manifest["frames"].as_array().unwrap().iter().enumerate() {
+        let v: Vec<&str> = images[2 * k].split(' ').collect();
+        assert_eq!(v[9], format!("{}.png", frames[k]));
+        let n: Vec<f64> = v[1..8].iter().map(|x| x.parse().unwrap()).collect();
+        let (w, x, y, z) = (n[0], n[1], n[2], n[3]);
+        let r = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ],
+            [
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+            ],
+            [
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let to_cam = |p: [f64; 3]| -> [f64; 3] {
+            [0, 1, 2].map(|i| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2] + n[4 + i])
+        };
+        let vec3 = |key: &str| -> [f64; 3] {
+            let a = f["parameters"][key].as_array().unwrap();
+            [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+        };
+        let centre = to_cam(vec3("camera.position"));
+        assert!(centre.iter().all(|c| c.abs() < 1e-5), "{centre:?}");
+        let look = to_cam(vec3("camera.look_at"));
+        assert!(
+            look[0].abs() < 1e-5 && look[1].abs() < 1e-5 && look[2] > 1.0,
+            "{look:?}"
+        );
+    }
+    let cameras = lines(&ds.join("colmap/cameras.txt"));
+    assert!(cameras.iter().any(|l| l.starts_with("1 PINHOLE 32 24 ")), "{cameras:?}");
+
     // `export` writes the same layout elsewhere.
     let other = tmp.path().join("paired");
     let r = turbid()

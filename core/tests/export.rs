@@ -206,3 +206,110 @@ fn a_lens_no_format_has_is_an_error() {
     assert!(colmap_camera_line(&cam, 1).is_err());
     assert!(kalibr_camchain(&cam, "cam0").is_err());
 }
+
+#[test]
+fn ros_camera_info_has_opencv_intrinsics_and_a_monocular_projection() {
+    use turbid_core::camera::export::ros_camera_info_yaml;
+    let y = ros_camera_info_yaml(&reference_camera(), "cam0").unwrap();
+    let field = |key: &str| -> Vec<f64> {
+        let i = y
+            .find(&format!("{key}:\n"))
+            .unwrap_or_else(|| panic!("no {key} in\n{y}"));
+        let rest = &y[i..];
+        let data = rest.lines().find_map(|l| l.trim().strip_prefix("data: ")).unwrap();
+        data.trim_matches(['[', ']'])
+            .split(',')
+            .map(|v| v.trim().parse().unwrap())
+            .collect()
+    };
+    assert!(
+        y.contains("image_width: 640\nimage_height: 480\ncamera_name: \"cam0\""),
+        "{y}"
+    );
+    assert!(y.contains("distortion_model: plumb_bob"), "{y}");
+    // OpenCV's pixel convention, as ROS's calibration stores it: cx = 320 - 0.5.
+    assert_eq!(
+        field("camera_matrix"),
+        vec![800.0, 0.0, 319.5, 0.0, 810.25, 239.5, 0.0, 0.0, 1.0]
+    );
+    assert_eq!(field("distortion_coefficients"), vec![-0.28, 0.07, 0.001, -0.0005, 0.0]);
+    assert_eq!(
+        field("rectification_matrix"),
+        vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    );
+    assert_eq!(
+        field("projection_matrix"),
+        vec![800.0, 0.0, 319.5, 0.0, 0.0, 810.25, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]
+    );
+    let mut fisheye = reference_camera();
+    fisheye.lens = Lens::KannalaBrandt(KannalaBrandt::new(0.1, 0.01, 0.0, 0.0));
+    assert!(
+        ros_camera_info_yaml(&fisheye, "f")
+            .unwrap()
+            .contains("distortion_model: equidistant")
+    );
+}
+
+#[test]
+fn colmap_images_map_world_points_into_the_camera_frame() {
+    use glam::DQuat;
+    use turbid_core::camera::Pose;
+    use turbid_core::camera::export::{ColmapImage, colmap_images_txt};
+    // A camera 2 m from the origin looking at it, rolled a little.
+    let pose = Pose::look_at(DVec3::new(1.2, -1.5, 0.8), DVec3::ZERO, DVec3::Z).unwrap();
+    let pose = Pose {
+        rotation: pose.rotation * DQuat::from_rotation_z(0.3),
+        ..pose
+    };
+    let images = [ColmapImage {
+        image_id: 1,
+        camera_id: 1,
+        name: "frame-00000.png".into(),
+        pose,
+    }];
+    let text = colmap_images_txt(&images).unwrap();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert_eq!(lines[1], "", "no 2-D points");
+    let f: Vec<&str> = lines[0].split(' ').collect();
+    assert_eq!((f[0], f[8], f[9]), ("1", "1", "frame-00000.png"));
+    let v: Vec<f64> = f[1..8].iter().map(|x| x.parse().unwrap()).collect();
+    let (w, x, y, z) = (v[0], v[1], v[2], v[3]);
+    assert!(w >= 0.0 && ((w * w + x * x + y * y + z * z) - 1.0).abs() < 1e-12);
+    // COLMAP's R(Q) written out (Hamilton, scalar first), applied by hand.
+    let r = [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ];
+    for p in [DVec3::ZERO, DVec3::new(0.5, 0.2, -0.1), DVec3::new(-1.0, 2.0, 0.3)] {
+        let cam: Vec<f64> = (0..3)
+            .map(|i| r[i][0] * p.x + r[i][1] * p.y + r[i][2] * p.z + v[4 + i])
+            .collect();
+        // The same point through Turbid's T_world_cam: p = R_wc p_cam + c.
+        let back = pose.transform_point(DVec3::new(cam[0], cam[1], cam[2]));
+        assert!((back - p).length() < 1e-12, "{p} -> {cam:?} -> {back}");
+    }
+    // The origin, looked at, lies on the optical axis in front of the camera.
+    let c = pose.inverse().transform_point(DVec3::ZERO);
+    assert!(c.x.abs() < 1e-9 && c.y.abs() < 1e-9 && c.z > 0.0, "{c}");
+    assert!(
+        colmap_images_txt(&[ColmapImage {
+            name: "a b.png".into(),
+            ..images[0].clone()
+        }])
+        .is_err()
+    );
+}

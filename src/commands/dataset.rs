@@ -74,7 +74,8 @@ pub enum DatasetCommand {
     /// re-renders their shard, with a non-zero exit and nothing written. Files of folders other
     /// than --out are copied into it. The manifest is written to a temporary name and renamed.
     Merge(MergeArgs),
-    /// Write another layout of a rendered dataset: `--layout paired` writes input/, reference/
+    /// Write another layout of a rendered dataset: `--layout colmap` the true cameras and poses
+    /// as a COLMAP sparse model in colmap/; `--layout paired` writes input/, reference/
     /// (8-bit sRGB PNGs of I and of J, the clean image), train.txt, val.txt, test.txt (a
     /// deterministic split by the SHA-256 of the frame names) and metadata.jsonl (Hugging Face
     /// ImageFolder's `file_name`, with `reference_file_name`, the split and the sampled settings).
@@ -86,8 +87,9 @@ pub enum DatasetCommand {
 pub struct ExportArgs {
     /// The dataset folder (with its manifest.json).
     pub dir: PathBuf,
-    /// The layout to write.
-    #[arg(long, value_parser = ["paired"])]
+    /// The layout to write: `paired` (image pairs and splits) or `colmap` (colmap/cameras.txt,
+    /// images.txt with every frame's true pose, an empty points3D.txt).
+    #[arg(long, value_parser = ["paired", "colmap"])]
     pub layout: String,
     /// Where to write it (default: the dataset folder itself).
     #[arg(long)]
@@ -201,7 +203,17 @@ fn print_paired(s: &turbid_eval::runner::paired::PairedSummary) {
 
 fn export(args: &ExportArgs) -> anyhow::Result<()> {
     let out = args.out.as_ref().unwrap_or(&args.dir);
-    print_paired(&turbid_eval::runner::paired::export(&args.dir, out)?);
+    if args.layout == "colmap" {
+        let s = turbid_eval::runner::colmap::export(&args.dir, out)?;
+        println!(
+            "COLMAP model in {}: {} images, {} cameras",
+            s.dir.display(),
+            s.images,
+            s.cameras
+        );
+    } else {
+        print_paired(&turbid_eval::runner::paired::export(&args.dir, out)?);
+    }
     Ok(())
 }
 

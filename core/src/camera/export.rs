@@ -6,6 +6,8 @@
 //! | OpenCV `cv::FileStorage` YAML / JSON (`image_width`, `image_height`, `camera_matrix`, `distortion_coefficients`) | [`opencv_yaml`], [`opencv_json`] | pinhole, Brown–Conrady (5, 8 or 12 coefficients), Kannala–Brandt (4, `cv::fisheye`) | centre of pixel (0, 0) at (0, 0): cx_opencv = cx − 0.5 |
 //! | COLMAP `cameras.txt` | [`colmap_cameras_txt`], [`colmap_camera_line`] | PINHOLE, OPENCV, FULL_OPENCV, OPENCV_FISHEYE | COLMAP's: the top-left image *corner* is (0, 0), the centre of the top-left pixel (0.5, 0.5) — Turbid's convention, so no shift |
 //! | Kalibr camchain YAML | [`kalibr_camchain`] | pinhole-radtan (k1, k2, p1, p2 only), pinhole-equi | integer pixel centres (as OpenCV; Kalibr detects corners with OpenCV): cx − 0.5 |
+//! | ROS `sensor_msgs/CameraInfo` YAML (`camera_calibration_parsers`) | [`ros_camera_info_yaml`] | pinhole and Brown–Conrady (`plumb_bob`, 5; `rational_polynomial`, 8), Kannala–Brandt (`equidistant`, 4) | OpenCV's: cx − 0.5 |
+//! | COLMAP `images.txt` (poses) | [`colmap_images_txt`] | — | world → camera rotation as a Hamilton quaternion QW QX QY QZ and translation, camera frame OpenCV's (x right, y down, z forward) as Turbid's |
 //!
 //! A lens a format cannot express (the Faugeras radial model anywhere; thin-prism terms in
 //! COLMAP; k3 and beyond in Kalibr) is an error, never a silent approximation. None of these
@@ -16,7 +18,7 @@
 
 use serde_json::json;
 
-use super::{Camera, Housing, Lens};
+use super::{Camera, Housing, Lens, Pose};
 use crate::error::CoreError;
 
 /// The distortion coefficients and model name as OpenCV stores them.
@@ -222,5 +224,99 @@ pub fn kalibr_camchain(camera: &Camera, name: &str) -> Result<String, CoreError>
         camera.width,
         camera.height
     ));
+    Ok(out)
+}
+
+/// The camera as the YAML of ROS's `camera_calibration_parsers` (a `sensor_msgs/CameraInfo`):
+/// `image_width`, `image_height`, `camera_name`, `camera_matrix`, `distortion_model`,
+/// `distortion_coefficients`, `rectification_matrix` (identity: a monocular camera) and
+/// `projection_matrix` [K | 0]. Thin-prism terms (OpenCV's 12 coefficients) have no ROS model
+/// and are an error; behind a port, a comment says what the parameters leave out.
+pub fn ros_camera_info_yaml(camera: &Camera, name: &str) -> Result<String, CoreError> {
+    let (dist, model) = opencv_distortion(camera)?;
+    let model = match model {
+        "fisheye" => "equidistant",
+        "rational_polynomial_thin_prism" => {
+            return Err(CoreError::Camera(
+                "export: ROS's CameraInfo has no distortion model with thin-prism terms s1-s4".into(),
+            ));
+        }
+        m => m,
+    };
+    let k = opencv_camera_matrix(camera);
+    let p = [k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, k[6], k[7], k[8], 0.0];
+    let identity = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let matrix = |key: &str, rows: usize, cols: usize, data: &[f64]| {
+        let values: Vec<String> = data.iter().map(|v| number(*v)).collect();
+        format!(
+            "{key}:\n  rows: {rows}\n  cols: {cols}\n  data: [{}]\n",
+            values.join(", ")
+        )
+    };
+    let mut out = String::new();
+    if let Some(note) = housing_note(camera)? {
+        out.push_str(&format!("# {note}\n"));
+    }
+    let quoted = serde_json::to_string(name).map_err(|e| CoreError::Camera(format!("export: {e}")))?;
+    out.push_str(&format!(
+        "image_width: {}\nimage_height: {}\ncamera_name: {quoted}\n",
+        camera.width, camera.height
+    ));
+    out.push_str(&matrix("camera_matrix", 3, 3, &k));
+    out.push_str(&format!("distortion_model: {model}\n"));
+    out.push_str(&matrix("distortion_coefficients", 1, dist.len(), &dist));
+    out.push_str(&matrix("rectification_matrix", 3, 3, &identity));
+    out.push_str(&matrix("projection_matrix", 3, 4, &p));
+    Ok(out)
+}
+
+/// One image of a COLMAP `images.txt`: its id, the camera id of its line in `cameras.txt`, the
+/// file name COLMAP opens (relative to its image folder) and the pose `T_world_cam`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColmapImage {
+    /// `IMAGE_ID`, from 1.
+    pub image_id: u32,
+    /// `CAMERA_ID`.
+    pub camera_id: u32,
+    /// `NAME`.
+    pub name: String,
+    /// The camera's pose in the world.
+    pub pose: Pose,
+}
+
+/// COLMAP's `images.txt`: per image `IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME`, where
+/// (Q, T) is the world → camera transform (`x_cam = R(Q) x_world + T`, the inverse of Turbid's
+/// `T_world_cam`), then an empty line of 2-D points (none are known to a renderer's export).
+pub fn colmap_images_txt(images: &[ColmapImage]) -> Result<String, CoreError> {
+    let mut out = format!(
+        "# Image list with two lines of data per image:\n\
+         #   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n\
+         #   POINTS2D[] as (X, Y, POINT3D_ID)\n\
+         # Number of images: {}, mean observations per image: 0\n",
+        images.len()
+    );
+    for im in images {
+        if im.name.is_empty() || im.name.contains(char::is_whitespace) {
+            return Err(CoreError::Camera(format!(
+                "export: COLMAP image names cannot be empty or hold spaces: '{}'",
+                im.name
+            )));
+        }
+        let cw = im.pose.inverse();
+        let mut q = cw.rotation.normalize();
+        // One of the two equal quaternions, by a fixed rule: QW ≥ 0.
+        if q.w < 0.0 {
+            q = -q;
+        }
+        let t = cw.translation;
+        let v: Vec<String> = [q.w, q.x, q.y, q.z, t.x, t.y, t.z].iter().map(|x| number(*x)).collect();
+        out.push_str(&format!(
+            "{} {} {} {}\n\n",
+            im.image_id,
+            v.join(" "),
+            im.camera_id,
+            im.name
+        ));
+    }
     Ok(out)
 }

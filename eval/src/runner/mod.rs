@@ -16,6 +16,7 @@
 //! `checker_grey_angular_error`, [`crate::metrics::checker`]).
 
 pub mod calibration;
+pub mod colmap;
 pub mod datasets;
 pub mod enhancement;
 pub mod paired;

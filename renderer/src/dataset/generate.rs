@@ -2,7 +2,7 @@
 //!
 //! Layout: every frame's files are `NAME.exr`, `NAME.png`, `NAME.json` (DESIGN.md's frame
 //! contract), plus `NAME.truth.json` and the camera exports (`NAME.opencv.yaml`,
-//! `NAME.opencv.json`, `NAME.colmap-cameras.txt`, `NAME.kalibr.yaml`) when the spec has a
+//! `NAME.opencv.json`, `NAME.colmap-cameras.txt`, `NAME.kalibr.yaml`, `NAME.ros.yaml`) when the spec has a
 //! calibration target, and `NAME.truth.json` (poses, registration) when it has a trajectory.
 //! The whole run writes `manifest.json`; shard K of N writes its frames (those with
 //! `index mod N = K − 1`) into the same folder and lists them in `manifest-K-of-N.json`, so the
@@ -361,6 +361,11 @@ fn write_truth(
             dir,
             &format!("{n}.kalibr.yaml"),
             &export(turbid_core::camera::export::kalibr_camchain(camera, "cam0"))?,
+        )?);
+        names.push(write_text(
+            dir,
+            &format!("{n}.ros.yaml"),
+            &export(turbid_core::camera::export::ros_camera_info_yaml(camera, "cam0"))?,
         )?);
     }
     if let (Some(t), Some((c0, p0))) = (&spec.camera.trajectory, reference) {
