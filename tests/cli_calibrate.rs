@@ -73,6 +73,41 @@ fn brown_from_correspondences_writes_opencv_yaml_and_a_report() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json_out).unwrap()).unwrap();
     assert!(j.to_string().contains("camera_matrix"), "{j}");
+    // calib.json also holds the per-view RMS, board poses and the parameters' standard errors.
+    let views = j["views"].as_array().unwrap();
+    assert_eq!(views.len(), 20);
+    assert!(j["rms_px"].as_f64().unwrap() > 0.0 && j["parameters"][0]["name"] == "fx");
+    assert!(
+        views
+            .iter()
+            .all(|v| v["rms_px"].as_f64().unwrap() > 0.0 && v["tvec_m"][2].as_f64().unwrap() > 0.0)
+    );
+    // The Brown fit's board poses against the poses that made the data: within 3 standard
+    // errors (plus 0.5 mm and 2 mrad for the standard errors' own uncertainty).
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/calib/tests/data/opencv_zhang.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    for (k, v) in report["views"].as_array().unwrap().iter().enumerate() {
+        for (key, se_key, slack, truth_key) in [
+            ("tvec_m", "tvec_standard_error_m", 0.0005, "tvecs"),
+            ("rvec", "rvec_standard_error", 0.002, "rvecs"),
+        ] {
+            for c in 0..3 {
+                let est = v[key][c].as_f64().unwrap();
+                let se = v[se_key][c].as_f64().unwrap();
+                let t = truth["truth"][truth_key][k][c].as_f64().unwrap();
+                assert!(
+                    se > 0.0 && (est - t).abs() < 3.0 * se + slack,
+                    "view {k} {key}[{c}]: {est} ± {se}, truth {t}"
+                );
+            }
+        }
+    }
 }
 
 #[test]

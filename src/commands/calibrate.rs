@@ -215,14 +215,31 @@ fn estimates(cal: &Calibration) -> serde_json::Value {
     json!(cal.parameters.iter().map(|e| json!({ "name": e.name, "value": e.value, "standard_error": if e.standard_error.is_finite() { json!(e.standard_error) } else { json!(null) } })).collect::<Vec<_>>())
 }
 
-fn write_camera(out: &Path, camera: &Camera) -> anyhow::Result<()> {
+/// Writes the camera (OpenCV YAML for `.yaml`/`.yml`, else OpenCV JSON); the JSON also holds
+/// `rms_px`, the per-view RMS and board poses (`views`) and the parameters with their standard
+/// errors (`parameters`), keys `cv::FileStorage` skips over.
+fn write_camera(
+    out: &Path,
+    camera: &Camera,
+    views: &[serde_json::Value],
+    parameters: &serde_json::Value,
+    rms_px: f64,
+) -> anyhow::Result<()> {
     let yaml = out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
     let text = match (yaml, export::opencv_json(camera)) {
         (true, _) => export::opencv_yaml(camera)?,
-        (false, Ok(j)) => j,
-        (false, Err(_)) => serde_json::to_string_pretty(&json!({ "turbid_camera": camera }))?,
+        (false, Ok(j)) => {
+            let mut doc: serde_json::Value = serde_json::from_str(&j)?;
+            doc["rms_px"] = json!(rms_px);
+            doc["views"] = json!(views);
+            doc["parameters"] = parameters.clone();
+            serde_json::to_string_pretty(&doc)?
+        }
+        (false, Err(_)) => serde_json::to_string_pretty(
+            &json!({ "turbid_camera": camera, "rms_px": rms_px, "views": views, "parameters": parameters }),
+        )?,
     };
     std::fs::write(out, text).with_context(|| format!("{}: cannot write", out.display()))
 }
@@ -240,12 +257,27 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
         )
     };
     let report_path = PathBuf::from(format!("{}.report.json", args.out.display()));
+    // Per view: its RMS, the board's estimated pose in the camera (OpenCV's rvec, tvec: x_cam =
+    // R(rvec) x_board + tvec, metres) and the pose's standard errors.
     let view_report = |cal: &Calibration| -> Vec<serde_json::Value> {
+        let finite = |v: f64| if v.is_finite() { json!(v) } else { json!(null) };
         inputs
             .names
             .iter()
+            .enumerate()
             .zip(&cal.view_rms_px)
-            .map(|(n, r)| json!({ "view": n, "rms_px": r }))
+            .map(|((i, n), r)| {
+                let mut v = json!({ "view": n, "rms_px": r });
+                if let Some(p) = cal.poses.get(i) {
+                    v["rvec"] = json!(p.rotation.to_array());
+                    v["tvec_m"] = json!(p.translation.to_array());
+                }
+                if let Some(se) = cal.pose_standard_errors.get(i) {
+                    v["rvec_standard_error"] = json!(se[..3].iter().map(|x| finite(*x)).collect::<Vec<_>>());
+                    v["tvec_standard_error_m"] = json!(se[3..].iter().map(|x| finite(*x)).collect::<Vec<_>>());
+                }
+                v
+            })
             .collect()
     };
     let report = match args.model {
@@ -302,7 +334,7 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
                 }
                 CalibrationModel::Hall => bail!("Hall is handled above"),
             };
-            write_camera(&args.out, &cal.camera)?;
+            write_camera(&args.out, &cal.camera, &view_report(&cal), &estimates(&cal), cal.rms_px)?;
             json!({
                 "model": format!("{model:?}").to_lowercase(),
                 "rms_px": cal.rms_px,
