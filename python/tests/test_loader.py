@@ -2,7 +2,7 @@
 
     python python/tests/test_loader.py DATASET EXPECTED.json
 
-EXPECTED.json is written by the Rust side (tests/python_package.rs): per frame, per layer, the
+EXPECTED.json is written by the Rust side (tests/cli_score.rs): per frame, per layer, the
 sum and the first pixel of what turbid-core reads from the EXR times the exposure, so the loader
 is checked against an independent reader. Prints SKIPPED for the torch test without torch.
 """
