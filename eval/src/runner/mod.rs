@@ -192,12 +192,7 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
             Role::Sequence => enhancement::run_sequence(p, &algorithms, out)?,
             _ => enhancement::run_single(p, &algorithms, out, 4)?,
         };
-        results.enhancement.extend(scored.records);
-        results.failures.extend(scored.failures);
-        results.showcase.extend(scored.showcase);
-        for (k, v) in scored.seconds {
-            *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
-        }
+        add_scored(&mut results, scored);
     }
     let enhancement_s = t_enh.elapsed().as_secs_f64();
 
@@ -214,23 +209,38 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     }
     let calibration_s = t_cal.elapsed().as_secs_f64();
 
+    finish(&mut results, out, start, [render_s, enhancement_s, calibration_s])?;
+    Ok(results)
+}
+
+/// Adds an enhancement run's records, failures, showcase and seconds to `results`.
+pub(crate) fn add_scored(results: &mut BenchResults, scored: enhancement::Scored) {
+    results.enhancement.extend(scored.records);
+    results.failures.extend(scored.failures);
+    results.showcase.extend(scored.showcase);
+    for (k, v) in scored.seconds {
+        *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
+    }
+}
+
+/// Aggregates and gates the scores, draws the plots, fills in the timings (`phases`: render,
+/// enhancement and calibration seconds) and writes the results and reports into `out`.
+pub(crate) fn finish(results: &mut BenchResults, out: &Path, start: Instant, phases: [f64; 3]) -> Result<(), RunError> {
     results.aggregates = aggregate(&results.enhancement);
     results.scores = gated_scores(&results.aggregates, &results.calibration, &results.detection);
-
     let t_rep = Instant::now();
-    results.plots = crate::report::plots::write_plots(&results, out)?;
+    results.plots = crate::report::plots::write_plots(results, out)?;
+    let [render_s, enhancement_s, calibration_s] = phases;
     results.timings = Timings {
         total_s: 0.0,
         render_s,
         enhancement_s,
         calibration_s,
-        report_s: 0.0,
+        report_s: t_rep.elapsed().as_secs_f64(),
         per_algorithm_s: std::mem::take(&mut results.timings.per_algorithm_s),
     };
-    results.timings.report_s = t_rep.elapsed().as_secs_f64();
     results.timings.total_s = start.elapsed().as_secs_f64();
-    write_all(&results, out)?;
-    Ok(results)
+    write_all(results, out)
 }
 
 /// Results with the run's datasets and nothing scored yet.

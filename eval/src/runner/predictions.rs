@@ -28,7 +28,7 @@ use turbid_enhance::{Algorithm, Input, Output, Params};
 use super::RunError;
 use super::datasets::{Frame, Prepared, Role, read_frame};
 use super::enhancement::{self, INPUT, score, score_flicker};
-use crate::results::{BenchResults, Timings, aggregate, gated_scores};
+use crate::results::BenchResults;
 
 /// The file extensions a prediction may have (lower case).
 pub const EXTENSIONS: [&str; 4] = ["png", "jpg", "jpeg", "exr"];
@@ -283,12 +283,7 @@ pub fn run_score(options: &ScoreOptions) -> Result<ScoreReport, RunError> {
             (Layout::Turbid, false) => enhancement::run_single(&prepared, &algorithms, out, 4)?,
             (Layout::Paired, _) => run_paired_builtin(&prepared, &frames, &algorithms),
         };
-        results.enhancement.extend(scored.records);
-        results.failures.extend(scored.failures);
-        results.showcase.extend(scored.showcase);
-        for (k, v) in scored.seconds {
-            *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
-        }
+        super::add_scored(&mut results, scored);
     } else {
         for f in &frames {
             let what = format!("{}/{INPUT}", f.name);
@@ -352,20 +347,7 @@ pub fn run_score(options: &ScoreOptions) -> Result<ScoreReport, RunError> {
         .extend(problems.iter().map(|p| format!("prediction {p}")));
     let enhancement_s = t_enh.elapsed().as_secs_f64();
 
-    results.aggregates = aggregate(&results.enhancement);
-    results.scores = gated_scores(&results.aggregates, &results.calibration, &results.detection);
-    let t_rep = Instant::now();
-    results.plots = crate::report::plots::write_plots(&results, out)?;
-    results.timings = Timings {
-        total_s: 0.0,
-        render_s: 0.0,
-        enhancement_s,
-        calibration_s: 0.0,
-        report_s: t_rep.elapsed().as_secs_f64(),
-        per_algorithm_s: std::mem::take(&mut results.timings.per_algorithm_s),
-    };
-    results.timings.total_s = start.elapsed().as_secs_f64();
-    super::write_all(&results, out)?;
+    super::finish(&mut results, out, start, [0.0, enhancement_s, 0.0])?;
     Ok(ScoreReport {
         results,
         method,
