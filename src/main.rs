@@ -60,6 +60,8 @@ enum Command {
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Render a dataset from a spec: frames, ground truth and a manifest with checksums.
     Dataset(commands::dataset::DatasetArgs),
+    /// Score any method's outputs on a dataset, beside the built-in algorithms with --with-builtin.
+    Score(commands::score::ScoreArgs),
     /// The regression gate: compare a run's results with a baseline; non-zero exit on a regression.
     Regress(commands::regress::RegressArgs),
     /// The main job: render the default suite, enhance, calibrate, score and write the report.
@@ -82,13 +84,29 @@ fn main() {
         Command::Water(args) => commands::water::run(args),
         Command::Calibrate(args) => commands::calibrate::run(args),
         Command::Dataset(args) => commands::dataset::run(args),
-        Command::Regress(args) => commands::regress::run(args),
+        Command::Score(args) => commands::score::run(args),
+        Command::Regress(args) => regress(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Export(args) => commands::export::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {}", error_message(&err));
         std::process::exit(1);
+    }
+}
+
+/// The gate's exit status: 0 passed, 1 regressed, 2 could not compare.
+fn regress(args: &commands::regress::RegressArgs) -> anyhow::Result<()> {
+    match commands::regress::run(args) {
+        Ok(commands::regress::Verdict::Passed) => Ok(()),
+        Ok(commands::regress::Verdict::Regressed(msg)) => {
+            eprintln!("error: {msg}");
+            std::process::exit(1);
+        }
+        Err(err) => {
+            eprintln!("error: could not compare: {}", error_message(&err));
+            std::process::exit(2);
+        }
     }
 }
 

@@ -16,8 +16,11 @@
 //! `checker_grey_angular_error`, [`crate::metrics::checker`]).
 
 pub mod calibration;
+pub mod colmap;
 pub mod datasets;
 pub mod enhancement;
+pub mod paired;
+pub mod predictions;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -180,9 +183,75 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     }
     let render_s = t_render.elapsed().as_secs_f64();
 
-    let mut results = BenchResults {
+    let mut results = empty_results(options.suite.name(), environment, &prepared.iter().collect::<Vec<_>>());
+
+    let t_enh = Instant::now();
+    for p in prepared.iter().filter(|p| p.role != Role::Calibration) {
+        say(options.progress, &format!("enhancement on {}", p.name));
+        let scored = match p.role {
+            Role::Sequence => enhancement::run_sequence(p, &algorithms, out)?,
+            _ => enhancement::run_single(p, &algorithms, out, 4)?,
+        };
+        add_scored(&mut results, scored);
+    }
+    let enhancement_s = t_enh.elapsed().as_secs_f64();
+
+    let t_cal = Instant::now();
+    for p in prepared.iter().filter(|p| p.role == Role::Calibration) {
+        say(options.progress, &format!("calibration on {}", p.name));
+        let c = calibration::run(p, &methods)?;
+        results.detection.extend(c.detection);
+        results.calibration.extend(c.records);
+        results.failures.extend(c.failures);
+        for (k, v) in c.seconds {
+            *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
+        }
+    }
+    let calibration_s = t_cal.elapsed().as_secs_f64();
+
+    finish(&mut results, out, start, [render_s, enhancement_s, calibration_s])?;
+    Ok(results)
+}
+
+/// Adds an enhancement run's records, failures, showcase and seconds to `results`.
+pub(crate) fn add_scored(results: &mut BenchResults, scored: enhancement::Scored) {
+    results.enhancement.extend(scored.records);
+    results.failures.extend(scored.failures);
+    results.showcase.extend(scored.showcase);
+    for (k, v) in scored.seconds {
+        *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
+    }
+}
+
+/// Aggregates and gates the scores, draws the plots, fills in the timings (`phases`: render,
+/// enhancement and calibration seconds) and writes the results and reports into `out`.
+pub(crate) fn finish(results: &mut BenchResults, out: &Path, start: Instant, phases: [f64; 3]) -> Result<(), RunError> {
+    results.aggregates = aggregate(&results.enhancement);
+    results.scores = gated_scores(&results.aggregates, &results.calibration, &results.detection);
+    let t_rep = Instant::now();
+    results.plots = crate::report::plots::write_plots(results, out)?;
+    let [render_s, enhancement_s, calibration_s] = phases;
+    results.timings = Timings {
+        total_s: 0.0,
+        render_s,
+        enhancement_s,
+        calibration_s,
+        report_s: t_rep.elapsed().as_secs_f64(),
+        per_algorithm_s: std::mem::take(&mut results.timings.per_algorithm_s),
+    };
+    results.timings.total_s = start.elapsed().as_secs_f64();
+    write_all(results, out)
+}
+
+/// Results with the run's datasets and nothing scored yet.
+pub(crate) fn empty_results(
+    suite: &str,
+    environment: crate::results::Environment,
+    prepared: &[&Prepared],
+) -> BenchResults {
+    BenchResults {
         format: RESULTS_FORMAT.into(),
-        suite: options.suite.name().into(),
+        suite: suite.into(),
         environment,
         datasets: prepared
             .iter()
@@ -205,54 +274,7 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
         failures: Vec::new(),
         showcase: Vec::new(),
         plots: Vec::new(),
-    };
-
-    let t_enh = Instant::now();
-    for p in prepared.iter().filter(|p| p.role != Role::Calibration) {
-        say(options.progress, &format!("enhancement on {}", p.name));
-        let scored = match p.role {
-            Role::Sequence => enhancement::run_sequence(p, &algorithms, out)?,
-            _ => enhancement::run_single(p, &algorithms, out, 4)?,
-        };
-        results.enhancement.extend(scored.records);
-        results.failures.extend(scored.failures);
-        results.showcase.extend(scored.showcase);
-        for (k, v) in scored.seconds {
-            *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
-        }
     }
-    let enhancement_s = t_enh.elapsed().as_secs_f64();
-
-    let t_cal = Instant::now();
-    for p in prepared.iter().filter(|p| p.role == Role::Calibration) {
-        say(options.progress, &format!("calibration on {}", p.name));
-        let c = calibration::run(p, &methods)?;
-        results.detection.extend(c.detection);
-        results.calibration.extend(c.records);
-        results.failures.extend(c.failures);
-        for (k, v) in c.seconds {
-            *results.timings.per_algorithm_s.entry(k).or_insert(0.0) += v;
-        }
-    }
-    let calibration_s = t_cal.elapsed().as_secs_f64();
-
-    results.aggregates = aggregate(&results.enhancement);
-    results.scores = gated_scores(&results.aggregates, &results.calibration, &results.detection);
-
-    let t_rep = Instant::now();
-    results.plots = crate::report::plots::write_plots(&results, out)?;
-    results.timings = Timings {
-        total_s: 0.0,
-        render_s,
-        enhancement_s,
-        calibration_s,
-        report_s: 0.0,
-        per_algorithm_s: std::mem::take(&mut results.timings.per_algorithm_s),
-    };
-    results.timings.report_s = t_rep.elapsed().as_secs_f64();
-    results.timings.total_s = start.elapsed().as_secs_f64();
-    write_all(&results, out)?;
-    Ok(results)
 }
 
 /// Writes `results.json`, `report.md` and `report.html` of `results` into `out`.
