@@ -7,8 +7,9 @@ use glam::{DVec3, EulerRot, Mat4, Quat, Vec2, Vec3};
 use turbid_core::camera::{Camera, Keyframe, Pose, Trajectory};
 
 use crate::accel::Geometry;
+use crate::check::{Interval, widen};
 use crate::description::*;
-use crate::error::RenderError;
+use crate::error::{InvalidValue, RenderError};
 use crate::illuminant;
 use crate::light::{Emission, Light};
 use crate::material::Material;
@@ -33,10 +34,18 @@ pub fn load_description(path: &Path) -> Result<SceneDescription, RenderError> {
 
 /// Parses scene-file text; `path` is used in messages only.
 pub fn parse_description(text: &str, path: &Path) -> Result<SceneDescription, RenderError> {
-    toml::from_str(text).map_err(|e| RenderError::Syntax {
+    let desc: SceneDescription = toml::from_str(text).map_err(|e| RenderError::Syntax {
         path: path.to_path_buf(),
         message: e.to_string(),
-    })
+    })?;
+    if let Some(m) = crate::check::dropped_elements(text, &desc) {
+        return Err(RenderError::Value {
+            path: path.to_path_buf(),
+            key: m.key,
+            message: format!("{} elements given, it takes {}", m.given, m.taken),
+        });
+    }
+    Ok(desc)
 }
 
 struct Ctx<'a> {
@@ -53,20 +62,33 @@ impl Ctx<'_> {
         }
     }
 
-    fn finite(&self, key: &str, values: &[f32]) -> Result<(), RenderError> {
-        if values.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(self.err(key, "must be finite numbers"))
+    fn invalid(&self, key: impl Into<String>, source: impl Into<InvalidValue>) -> RenderError {
+        RenderError::Invalid {
+            path: self.path.to_path_buf(),
+            key: key.into(),
+            source: source.into(),
         }
     }
 
-    fn positive(&self, key: &str, v: f32) -> Result<(), RenderError> {
-        if v > 0.0 && v.is_finite() {
-            Ok(())
-        } else {
-            Err(self.err(key, format!("{v} must be positive")))
-        }
+    fn finite(&self, key: &str, values: &[f32]) -> Result<(), RenderError> {
+        Interval::open(f64::NEG_INFINITY, f64::INFINITY)
+            .check_all(widen(values))
+            .map_err(|e| self.invalid(key, e))
+    }
+
+    /// Every value in `interval` (a NaN is never in one).
+    fn within(&self, key: &str, interval: Interval, values: &[f32]) -> Result<(), RenderError> {
+        interval.check_all(widen(values)).map_err(|e| self.invalid(key, e))
+    }
+
+    /// Points and directions: finite, within [`crate::check::MAX_COORDINATE_M`].
+    fn coordinates(&self, key: &str, values: &[f32]) -> Result<(), RenderError> {
+        self.within(key, Interval::coordinate(), values)
+    }
+
+    /// Lengths of shapes: in [[`crate::check::MIN_SIZE_M`], [`crate::check::MAX_SIZE_M`]].
+    fn sizes(&self, key: &str, values: &[f32]) -> Result<(), RenderError> {
+        self.within(key, Interval::size(), values)
     }
 
     fn spectrum_by_name(&self, key: &str, name: &str) -> Result<Spectrum, RenderError> {
@@ -85,7 +107,7 @@ impl Ctx<'_> {
         let s = match spec {
             SpectrumSpec::Constant(v) => Spectrum::constant(*v),
             SpectrumSpec::Table { wavelengths, values } => Spectrum::Tabulated(
-                PiecewiseLinear::new(wavelengths.clone(), values.clone()).map_err(|m| self.err(key, m))?,
+                PiecewiseLinear::new(wavelengths.clone(), values.clone()).map_err(|e| self.invalid(key, e))?,
             ),
         };
         let (lo, hi) = s.range();
@@ -247,6 +269,26 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
         base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
     validate_render(&ctx, &desc.render)?;
+    if desc.lights.len() > crate::check::MAX_LIGHTS {
+        return Err(ctx.err(
+            "lights",
+            format!(
+                "{} lights are more than {}",
+                desc.lights.len(),
+                crate::check::MAX_LIGHTS
+            ),
+        ));
+    }
+    if desc.objects.len() > crate::check::MAX_OBJECTS {
+        return Err(ctx.err(
+            "objects",
+            format!(
+                "{} objects are more than {}",
+                desc.objects.len(),
+                crate::check::MAX_OBJECTS
+            ),
+        ));
+    }
     let c = &desc.camera;
     let (camera, pose, trajectory) = build_camera(&ctx, c, desc.render.resolution)?;
     let medium = build_water(&ctx, &desc.water, c)?;
@@ -294,7 +336,7 @@ fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
             format!("{} must be between 1 and 1024", r.max_depth),
         ));
     }
-    ctx.positive("render.exposure", r.exposure)?;
+    ctx.within("render.exposure", Interval::left_open(0.0, 1e6), &[r.exposure])?;
     if let Some(t) = r.target_noise
         && !(t > 0.0 && t < 1.0)
     {
@@ -309,11 +351,21 @@ fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
 /// The camera of `[camera]` for an image of `[w, h]` pixels, its pose at the frame start and its
 /// motion.
 fn build_camera(ctx: &Ctx, c: &CameraSection, [w, h]: [u32; 2]) -> Result<(Camera, Pose, Trajectory), RenderError> {
-    ctx.finite("camera.position", &c.position)?;
-    ctx.finite("camera.look_at", &c.look_at)?;
-    ctx.finite("camera.up", &c.up)?;
+    ctx.coordinates("camera.position", &c.position)?;
+    ctx.coordinates("camera.look_at", &c.look_at)?;
+    ctx.coordinates("camera.up", &c.up)?;
     let camera = match (&c.intrinsics, c.fov_deg) {
-        (Some(k), _) => Camera::pinhole_from_fov(w, h, 1.0).map(|cam| Camera { intrinsics: *k, ..cam }),
+        (Some(_), Some(_)) => {
+            return Err(ctx.err("camera.intrinsics", "give `fov_deg` or `intrinsics`, not both"));
+        }
+        (Some(k), None) => {
+            // Focal lengths and principal point in pixels, bounded so rays stay finite.
+            ctx.within("camera.intrinsics.fx", Interval::left_open(0.0, 1e7), &[k.fx as f32])?;
+            ctx.within("camera.intrinsics.fy", Interval::left_open(0.0, 1e7), &[k.fy as f32])?;
+            ctx.within("camera.intrinsics.cx", Interval::closed(-1e7, 1e7), &[k.cx as f32])?;
+            ctx.within("camera.intrinsics.cy", Interval::closed(-1e7, 1e7), &[k.cy as f32])?;
+            Camera::pinhole_from_fov(w, h, 1.0).map(|cam| Camera { intrinsics: *k, ..cam })
+        }
         (None, Some(fov)) => {
             if !(fov > 0.0 && fov < 180.0) {
                 return Err(ctx.err("camera.fov_deg", format!("{fov} must lie in (0, 180) degrees")));
@@ -355,8 +407,13 @@ fn camera_motion(ctx: &Ctx, c: &CameraSection, pose: Pose) -> Result<Trajectory,
             let mut keyframes = Vec::new();
             for (i, k) in m.keyframes.iter().enumerate() {
                 let key = format!("camera.motion.keyframes[{i}]");
-                if !k.time_s.is_finite() || k.position.iter().chain(&k.look_at).chain(&k.up).any(|v| !v.is_finite()) {
-                    return Err(ctx.err(key, "values must be finite"));
+                if !k.time_s.is_finite() {
+                    return Err(ctx.err(format!("{key}.time_s"), "must be finite"));
+                }
+                for (name, v) in [("position", k.position), ("look_at", k.look_at), ("up", k.up)] {
+                    Interval::coordinate()
+                        .check_all(v)
+                        .map_err(|e| ctx.invalid(format!("{key}.{name}"), e))?;
                 }
                 let pose = Pose::look_at(
                     DVec3::from_array(k.position),
@@ -373,9 +430,12 @@ fn camera_motion(ctx: &Ctx, c: &CameraSection, pose: Pose) -> Result<Trajectory,
         }
         Some(m) => {
             let (v, wdeg) = (m.linear_velocity_m_s, m.angular_velocity_deg_s);
-            if v.iter().chain(&wdeg).any(|x| !x.is_finite()) {
-                return Err(ctx.err("camera.motion", "velocities must be finite"));
-            }
+            Interval::closed(-1e3, 1e3)
+                .check_all(v)
+                .map_err(|e| ctx.invalid("camera.motion.linear_velocity_m_s", e))?;
+            Interval::closed(-1e6, 1e6)
+                .check_all(wdeg)
+                .map_err(|e| ctx.invalid("camera.motion.angular_velocity_deg_s", e))?;
             Trajectory::ConstantVelocity {
                 pose,
                 time_s: 0.0,
@@ -389,9 +449,9 @@ fn camera_motion(ctx: &Ctx, c: &CameraSection, pose: Pose) -> Result<Trajectory,
 /// The medium of `[water]`, with its phase function checked and the camera `c` under the surface.
 fn build_water(ctx: &Ctx, wsec: &WaterSection, c: &CameraSection) -> Result<HomogeneousMedium, RenderError> {
     let medium = water_medium(ctx, wsec)?;
-    medium.phase.validate().map_err(|m| ctx.err("water.phase", m))?;
+    medium.phase.validate().map_err(|e| ctx.invalid("water.phase", e))?;
     if let Some(z) = wsec.surface_z {
-        ctx.finite("water.surface_z", &[z])?;
+        ctx.coordinates("water.surface_z", &[z])?;
         if c.position[2] >= z {
             return Err(ctx.err(
                 "water.surface_z",
@@ -432,7 +492,8 @@ fn build_lights(
                 spectrum,
                 frame,
             } => {
-                ctx.finite(&format!("{key}.position"), position)?;
+                ctx.coordinates(&format!("{key}.position"), position)?;
+                ctx.within(&format!("{key}.intensity"), Interval::power(), &[*intensity])?;
                 Light::Point {
                     position: cam_to_world_p(*position, *frame),
                     intensity: *intensity,
@@ -448,8 +509,9 @@ fn build_lights(
                 spectrum,
                 frame,
             } => {
-                ctx.finite(&format!("{key}.position"), position)?;
-                ctx.finite(&format!("{key}.direction"), direction)?;
+                ctx.coordinates(&format!("{key}.position"), position)?;
+                ctx.coordinates(&format!("{key}.direction"), direction)?;
+                ctx.within(&format!("{key}.intensity"), Interval::power(), &[*intensity])?;
                 if !(*inner_angle_deg >= 0.0 && inner_angle_deg <= outer_angle_deg && *outer_angle_deg < 180.0) {
                     return Err(ctx.err(
                         format!("{key}.outer_angle_deg"),
@@ -473,7 +535,8 @@ fn build_lights(
                 irradiance,
                 spectrum,
             } => {
-                ctx.finite(&format!("{key}.direction"), direction)?;
+                ctx.coordinates(&format!("{key}.direction"), direction)?;
+                ctx.within(&format!("{key}.irradiance"), Interval::power(), &[*irradiance])?;
                 let d = Vec3::from_array(*direction)
                     .try_normalize()
                     .ok_or_else(|| ctx.err(format!("{key}.direction"), "must not be zero"))?;
@@ -496,7 +559,7 @@ fn build_lights(
                 }
             }
         };
-        light.validate().map_err(|m| ctx.err(key.clone(), m))?;
+        light.validate().map_err(|e| ctx.invalid(key.clone(), e))?;
         lights.push(light);
     }
     Ok(lights)
@@ -520,12 +583,7 @@ fn build_objects(ctx: &Ctx, objects: &[ObjectSection]) -> Result<Objects, Render
         let transform = object_transform(ctx, &key, &o.transform)?;
         let emission = match &o.emission {
             Some(e) => {
-                if !(e.radiance >= 0.0 && e.radiance.is_finite()) {
-                    return Err(ctx.err(
-                        format!("{key}.emission.radiance"),
-                        format!("{} must be non-negative", e.radiance),
-                    ));
-                }
+                ctx.within(&format!("{key}.emission.radiance"), Interval::power(), &[e.radiance])?;
                 emissions.push(Emission {
                     radiance: e.radiance,
                     spectrum: ctx.spectrum_by_name(&format!("{key}.emission.spectrum"), &e.spectrum)?,
@@ -544,6 +602,8 @@ fn build_objects(ctx: &Ctx, objects: &[ObjectSection]) -> Result<Objects, Render
             m.material = materials.len() - 1;
             m.emission = emission;
             m.transform(transform);
+            // The shape's own limits and the transform's keep this true; a mesh file may not.
+            m.validate().map_err(|e| ctx.invalid(key.clone(), e))?;
             meshes.push(m);
         }
     }
@@ -568,9 +628,13 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
             feature_size,
             seed,
         } => {
-            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
-            ctx.positive(&format!("{skey}.feature_size"), *feature_size)?;
-            ctx.finite(&format!("{skey}.amplitude"), &[*amplitude])?;
+            ctx.sizes(&format!("{skey}.size"), size)?;
+            ctx.sizes(&format!("{skey}.feature_size"), &[*feature_size])?;
+            ctx.within(
+                &format!("{skey}.amplitude"),
+                Interval::closed(-crate::check::MAX_SIZE_M, crate::check::MAX_SIZE_M),
+                &[*amplitude],
+            )?;
             if *resolution == 0 || *resolution > 4096 {
                 return Err(ctx.err(
                     format!("{skey}.resolution"),
@@ -601,8 +665,9 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
             radius,
             seed,
         } => {
-            ctx.finite(&format!("{skey}.area"), area)?;
-            if !(radius[0] > 0.0 && radius[1] >= radius[0] && radius[1].is_finite()) {
+            ctx.coordinates(&format!("{skey}.area"), area)?;
+            ctx.sizes(&format!("{skey}.radius"), radius)?;
+            if !(radius[1] >= radius[0]) {
                 return Err(ctx.err(format!("{skey}.radius"), "needs 0 < min <= max"));
             }
             if *count > 10_000 {
@@ -635,20 +700,20 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
                 .collect()
         }
         ShapeSpec::Rectangle { center, size } => {
-            ctx.finite(&format!("{skey}.center"), center)?;
-            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]))?;
+            ctx.coordinates(&format!("{skey}.center"), center)?;
+            ctx.sizes(&format!("{skey}.size"), size)?;
             let m = TriangleMesh::rectangle(center[0], center[1], center[2], size[0], size[1], 0);
             vec![(m, grey)]
         }
         ShapeSpec::Box { center, size, inward } => {
-            ctx.finite(&format!("{skey}.center"), center)?;
-            ctx.positive(&format!("{skey}.size"), size[0].min(size[1]).min(size[2]))?;
+            ctx.coordinates(&format!("{skey}.center"), center)?;
+            ctx.sizes(&format!("{skey}.size"), size)?;
             let m = TriangleMesh::cuboid(Vec3::from_array(*center), 0.5 * Vec3::from_array(*size), *inward, 0);
             vec![(m, grey)]
         }
         ShapeSpec::Sphere { center, radius } => {
-            ctx.finite(&format!("{skey}.center"), center)?;
-            ctx.positive(&format!("{skey}.radius"), *radius)?;
+            ctx.coordinates(&format!("{skey}.center"), center)?;
+            ctx.sizes(&format!("{skey}.radius"), &[*radius])?;
             // Tessellate so the chord's sagitta r(1 − cos(π/n)) stays within max(0.2 mm, r/500):
             // fine for a boulder, a few hundred triangles for a marine-snow particle.
             let tol = (2e-4f32).max(radius / 500.0);
@@ -659,12 +724,7 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
             vec![(m, grey)]
         }
         ShapeSpec::Amphora { height } => {
-            if !(*height > 0.0 && *height < 100.0) {
-                return Err(ctx.err(
-                    format!("{skey}.height"),
-                    format!("{height} must lie in (0, 100) metres"),
-                ));
-            }
+            ctx.within(&format!("{skey}.height"), Interval::right_open(1e-3, 100.0), &[*height])?;
             let terracotta = Material::Diffuse {
                 albedo: Texture::Constant(Vec3::new(0.45, 0.22, 0.12)),
             };
@@ -680,11 +740,11 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
                     message: "no such file".into(),
                 });
             }
-            let imported = crate::import::load_mesh_file(&asset).map_err(|m| RenderError::Asset {
+            let imported = crate::import::load_mesh_file(&asset).map_err(|source| RenderError::Import {
                 path: ctx.path.to_path_buf(),
                 key: format!("{skey}.file"),
                 asset: asset.clone(),
-                message: m,
+                source,
             })?;
             imported
                 .into_iter()
@@ -702,10 +762,18 @@ fn rock_default() -> [f32; 3] {
 }
 
 fn object_transform(ctx: &Ctx, key: &str, t: &TransformSpec) -> Result<Mat4, RenderError> {
-    ctx.finite(&format!("{key}.transform.translate"), &t.translate)?;
-    ctx.finite(&format!("{key}.transform.rotate_deg"), &t.rotate_deg)?;
+    ctx.coordinates(&format!("{key}.transform.translate"), &t.translate)?;
+    ctx.within(
+        &format!("{key}.transform.rotate_deg"),
+        Interval::closed(-36000.0, 36000.0),
+        &t.rotate_deg,
+    )?;
     let s = t.scale.unwrap_or(1.0);
-    ctx.positive(&format!("{key}.transform.scale"), s)?;
+    ctx.within(
+        &format!("{key}.transform.scale"),
+        Interval::closed(crate::check::MIN_SCALE, crate::check::MAX_SCALE),
+        &[s],
+    )?;
     let [rx, ry, rz] = t.rotate_deg.map(f32::to_radians);
     let q = Quat::from_euler(EulerRot::ZYX, rz, ry, rx);
     Ok(Mat4::from_scale_rotation_translation(
@@ -731,11 +799,11 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
         MaterialSpec::Diffuse { albedo, texture } => match texture {
             Some(file) => {
                 let asset = ctx.asset(file);
-                let tex = crate::import::load_mesh_texture(&asset).map_err(|message| RenderError::Asset {
+                let tex = crate::import::load_mesh_texture(&asset).map_err(|source| RenderError::Import {
                     path: ctx.path.to_path_buf(),
                     key: format!("{key}.texture"),
                     asset,
-                    message,
+                    source,
                 })?;
                 Material::Diffuse { albedo: tex }
             }
@@ -744,7 +812,7 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
             },
         },
         MaterialSpec::Checkerboard { a, b, squares } => {
-            ctx.positive(&format!("{key}.squares"), *squares)?;
+            ctx.within(&format!("{key}.squares"), Interval::left_open(0.0, 1e6), &[*squares])?;
             Material::Diffuse {
                 albedo: Texture::Checkerboard {
                     a: rgb(ctx, &format!("{key}.a"), *a)?,
@@ -781,7 +849,7 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
             scale,
             seed,
         } => {
-            ctx.positive(&format!("{key}.scale"), *scale)?;
+            ctx.sizes(&format!("{key}.scale"), &[*scale])?;
             Material::Diffuse {
                 albedo: Texture::Seafloor {
                     sand: rgb(ctx, &format!("{key}.sand"), *sand)?,
@@ -987,7 +1055,7 @@ pub fn sun_sky(
     }
     let z_bottom = match c.depth_m {
         Some(d) => {
-            ctx.positive("caustics.depth_m", d)?;
+            ctx.sizes("caustics.depth_m", &[d])?;
             surface_z - d
         }
         None if lowest_z.is_finite() => lowest_z - 0.05,

@@ -43,10 +43,68 @@ pub enum RenderError {
         /// What is wrong.
         message: String,
     },
+    /// A value is out of its range or a part of the scene is inconsistent; `source` says which.
+    #[error("{path}: {key}: {source}")]
+    Invalid {
+        /// The scene file.
+        path: PathBuf,
+        /// The key, e.g. `objects[0].shape.size` or `lights[1]`.
+        key: String,
+        /// What is wrong.
+        source: InvalidValue,
+    },
+    /// A mesh or texture file could not be imported.
+    #[error("{path}: {key}: asset {asset}: {source}")]
+    Import {
+        /// The scene file.
+        path: PathBuf,
+        /// The key that names the asset.
+        key: String,
+        /// The asset's path.
+        asset: PathBuf,
+        /// What is wrong.
+        source: crate::import::ImportError,
+    },
     /// Writing the output failed.
     #[error(transparent)]
     Output(#[from] turbid_core::CoreError),
     /// The thread pool could not be built.
     #[error("could not start the render threads: {0}")]
     Threads(String),
+}
+
+impl RenderError {
+    /// The scene key the error is about, if it is about one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Value { key, .. }
+            | Self::Asset { key, .. }
+            | Self::Invalid { key, .. }
+            | Self::Import { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+/// The typed reasons behind [`RenderError::Invalid`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InvalidValue {
+    /// A number out of its range (or not finite).
+    #[error(transparent)]
+    Range(#[from] crate::check::OutOfRange),
+    /// A phase function's parameters.
+    #[error(transparent)]
+    Phase(#[from] crate::phase::PhaseError),
+    /// A light's parameters.
+    #[error(transparent)]
+    Light(#[from] crate::light::LightError),
+    /// The water's coefficients or surface.
+    #[error(transparent)]
+    Medium(#[from] crate::medium::MediumError),
+    /// A tabulated spectrum.
+    #[error(transparent)]
+    Spectrum(#[from] crate::spectrum::SpectrumError),
+    /// A generated or transformed mesh.
+    #[error(transparent)]
+    Mesh(#[from] crate::mesh::MeshError),
 }

@@ -16,6 +16,7 @@
 pub mod accel;
 pub mod amphora;
 pub mod build;
+pub mod check;
 pub mod cie;
 pub mod color_checker;
 pub mod dataset;

@@ -85,15 +85,39 @@ impl HomogeneousMedium {
     }
 
     /// Checks that the coefficients are finite and non-negative and the phase function is valid.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MediumError> {
         for (name, s) in [("absorption", &self.sigma_a), ("scattering", &self.sigma_s)] {
             let (lo, hi) = s.range();
             if !(lo >= 0.0) || !hi.is_finite() {
-                return Err(format!(
-                    "{name} coefficient must be finite and non-negative (range {lo}..{hi} 1/m)"
-                ));
+                return Err(MediumError::Coefficient { name, lo, hi });
             }
         }
-        self.phase.validate()
+        if let Some(z) = self.surface_z
+            && !crate::check::Interval::coordinate().contains(z as f64)
+        {
+            return Err(MediumError::SurfaceZ(z));
+        }
+        Ok(self.phase.validate()?)
     }
+}
+
+/// What is wrong with a [`HomogeneousMedium`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MediumError {
+    /// A coefficient is negative, NaN or infinite somewhere.
+    #[error("{name} coefficient must be finite and non-negative (range {lo}..{hi} 1/m)")]
+    Coefficient {
+        /// `absorption` or `scattering`.
+        name: &'static str,
+        /// Its smallest value, 1/m.
+        lo: f32,
+        /// Its largest value, 1/m.
+        hi: f32,
+    },
+    /// The surface height is not finite or too far from the origin.
+    #[error("surface_z = {0} must be finite and within {max} m of the origin", max = crate::check::MAX_COORDINATE_M)]
+    SurfaceZ(f32),
+    /// The phase function's parameters are impossible.
+    #[error(transparent)]
+    Phase(#[from] crate::phase::PhaseError),
 }

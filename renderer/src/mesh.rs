@@ -34,20 +34,43 @@ impl TriangleMesh {
         }
     }
 
-    /// Checks indices and numbers; returns a message naming what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
-        let n = self.positions.len() as u32;
-        if self.indices.iter().flatten().any(|&i| i >= n) {
-            return Err(format!("a triangle refers to a vertex beyond the {n} vertices"));
+    /// Checks indices and numbers: every vertex within
+    /// [`crate::check::MAX_WORLD_COORDINATE_M`] of the origin, normals and texture coordinates
+    /// finite.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let n = self.positions.len();
+        if n > u32::MAX as usize {
+            return Err(MeshError::TooManyVertices(n));
         }
-        if self.positions.iter().any(|p| !p.is_finite()) {
-            return Err("a vertex position is not finite".into());
+        if self.indices.iter().flatten().any(|&i| i as usize >= n) {
+            return Err(MeshError::VertexIndex(n));
+        }
+        let world = crate::check::Interval::closed(
+            -crate::check::MAX_WORLD_COORDINATE_M,
+            crate::check::MAX_WORLD_COORDINATE_M,
+        );
+        if let Some((i, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.to_array().iter().all(|&c| world.contains(c as f64)))
+        {
+            return Err(MeshError::Position {
+                vertex: i,
+                position: *p,
+            });
         }
         if self.normals.as_ref().is_some_and(|v| v.len() != self.positions.len()) {
-            return Err("the mesh has a different number of normals and positions".into());
+            return Err(MeshError::NormalCount);
+        }
+        if self.normals.as_ref().is_some_and(|v| v.iter().any(|n| !n.is_finite())) {
+            return Err(MeshError::NotFinite("normal"));
         }
         if self.uvs.as_ref().is_some_and(|v| v.len() != self.positions.len()) {
-            return Err("the mesh has a different number of texture coordinates and positions".into());
+            return Err(MeshError::UvCount);
+        }
+        if self.uvs.as_ref().is_some_and(|v| v.iter().any(|t| !t.is_finite())) {
+            return Err(MeshError::NotFinite("texture coordinate"));
         }
         Ok(())
     }
@@ -145,4 +168,35 @@ impl TriangleMesh {
             emission: None,
         }
     }
+}
+
+/// What is wrong with a [`TriangleMesh`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// More vertices than 32-bit indices reach.
+    #[error("{0} vertices are more than 32-bit indices reach")]
+    TooManyVertices(usize),
+    /// A triangle names a vertex that does not exist.
+    #[error("a triangle refers to a vertex beyond the {0} vertices")]
+    VertexIndex(usize),
+    /// A vertex is not finite or too far from the origin.
+    #[error(
+        "vertex {vertex} at {position} is not finite or lies beyond {max} m of the origin",
+        max = crate::check::MAX_WORLD_COORDINATE_M
+    )]
+    Position {
+        /// Its index.
+        vertex: usize,
+        /// Where it is.
+        position: Vec3,
+    },
+    /// Normals and positions differ in number.
+    #[error("the mesh has a different number of normals and positions")]
+    NormalCount,
+    /// Texture coordinates and positions differ in number.
+    #[error("the mesh has a different number of texture coordinates and positions")]
+    UvCount,
+    /// A normal or a texture coordinate is NaN or infinite.
+    #[error("a {0} is not finite")]
+    NotFinite(&'static str),
 }

@@ -258,28 +258,52 @@ pub struct PiecewiseLinear {
     pub values: Vec<f32>,
 }
 
+/// What is wrong with a tabulated spectrum.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SpectrumError {
+    /// The lists are empty or of different lengths.
+    #[error("a tabulated spectrum needs as many values ({values}) as wavelengths ({wavelengths}), at least one")]
+    Shape {
+        /// Number of values.
+        values: usize,
+        /// Number of wavelengths.
+        wavelengths: usize,
+    },
+    /// More entries than [`crate::check::MAX_SPECTRUM_ENTRIES`].
+    #[error("a tabulated spectrum of {0} entries is longer than {max}", max = crate::check::MAX_SPECTRUM_ENTRIES)]
+    TooLong(usize),
+    /// The wavelengths do not increase.
+    #[error("tabulated wavelengths must be strictly increasing")]
+    NotIncreasing,
+    /// A NaN or an infinity.
+    #[error("tabulated spectrum holds a non-finite number")]
+    NotFinite,
+}
+
 impl PiecewiseLinear {
     /// A table from points; errors if the lengths differ, it is empty, or wavelengths do not increase.
-    pub fn new(wavelengths: Vec<f32>, values: Vec<f32>) -> Result<Self, String> {
+    pub fn new(wavelengths: Vec<f32>, values: Vec<f32>) -> Result<Self, SpectrumError> {
         let t = Self { wavelengths, values };
         t.validate()?;
         Ok(t)
     }
 
     /// Checks the table's shape.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SpectrumError> {
         if self.wavelengths.is_empty() || self.wavelengths.len() != self.values.len() {
-            return Err(format!(
-                "a tabulated spectrum needs as many values ({}) as wavelengths ({}), at least one",
-                self.values.len(),
-                self.wavelengths.len()
-            ));
+            return Err(SpectrumError::Shape {
+                values: self.values.len(),
+                wavelengths: self.wavelengths.len(),
+            });
         }
-        if self.wavelengths.windows(2).any(|w| !(w[1] > w[0])) {
-            return Err("tabulated wavelengths must be strictly increasing".into());
+        if self.wavelengths.len() > crate::check::MAX_SPECTRUM_ENTRIES {
+            return Err(SpectrumError::TooLong(self.wavelengths.len()));
         }
         if self.values.iter().chain(&self.wavelengths).any(|v| !v.is_finite()) {
-            return Err("tabulated spectrum holds a non-finite number".into());
+            return Err(SpectrumError::NotFinite);
+        }
+        if self.wavelengths.windows(2).any(|w| !(w[1] > w[0])) {
+            return Err(SpectrumError::NotIncreasing);
         }
         Ok(())
     }

@@ -92,7 +92,7 @@ fn unknown_formats_and_broken_files_are_errors() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("x.stl");
     std::fs::write(&p, "solid").unwrap();
-    assert!(load_mesh_file(&p).unwrap_err().contains(".stl"));
+    assert!(load_mesh_file(&p).unwrap_err().to_string().contains(".stl"));
     let g = dir.path().join("x.gltf");
     std::fs::write(&g, "{ not json").unwrap();
     assert!(load_mesh_file(&g).is_err());

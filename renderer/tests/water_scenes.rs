@@ -25,9 +25,9 @@ fn err(water: &str) -> RenderError {
 }
 
 fn key_of(e: RenderError) -> String {
-    match e {
-        RenderError::Value { key, .. } => key,
-        other => format!("not a value error: {other}"),
+    match e.key() {
+        Some(key) => key.to_string(),
+        None => format!("not a value error: {e}"),
     }
 }
 

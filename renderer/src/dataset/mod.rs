@@ -73,6 +73,24 @@ pub enum DatasetError {
     /// The base scene or a frame's scene is invalid.
     #[error(transparent)]
     Scene(#[from] crate::RenderError),
+    /// A frame's scene, the base scene with this spec's values, is invalid.
+    #[error("{path}: frame {index}, the base scene with the values of this spec: {source}")]
+    Frame {
+        /// The spec file.
+        path: PathBuf,
+        /// The frame.
+        index: u64,
+        /// What is wrong with its scene.
+        source: Box<crate::RenderError>,
+    },
+    /// Another run holds the output folder.
+    #[error("{dir}: {message}")]
+    Locked {
+        /// The output folder.
+        dir: PathBuf,
+        /// Who holds it.
+        message: String,
+    },
     /// The output folder holds something that does not fit this run.
     #[error("{dir}: {message}")]
     Output {

@@ -572,6 +572,9 @@ impl DatasetPlan {
             key: key.to_string(),
             message,
         };
+        if let Some(m) = crate::check::dropped_elements(text, &spec) {
+            return Err(err(&m.key, format!("{} elements given, it takes {}", m.given, m.taken)));
+        }
         let d = &spec.dataset;
         if d.count == 0 {
             return Err(err("dataset.count", "must be at least 1".into()));
@@ -624,7 +627,11 @@ impl DatasetPlan {
                 "water.scattering_scale",
                 Domain(0.0, 1e3, true, true),
             )?,
-            phase_g: parse(&w.phase_g, "water.phase_g", Domain(-1.0, 1.0, false, false))?,
+            phase_g: parse(
+                &w.phase_g,
+                "water.phase_g",
+                Domain(-crate::check::MAX_HG_G, crate::check::MAX_HG_G, true, true),
+            )?,
             intensity_scale: parse(
                 &spec.lights.intensity_scale,
                 "lights.intensity_scale",
@@ -634,7 +641,7 @@ impl DatasetPlan {
                 Some(s) => parse(
                     &Some(s.radius_m.clone()),
                     "marine_snow.radius_m",
-                    Domain(0.0, 1.0, false, true),
+                    Domain(crate::check::MIN_SIZE_M, 1.0, true, true),
                 )?,
                 None => None,
             },
@@ -708,12 +715,36 @@ impl DatasetPlan {
                 ("absorption_scale", l.absorption_scale),
                 ("scattering_scale", l.scattering_scale),
             ] {
-                if !(s.is_finite() && s >= 0.0) {
+                if !crate::check::Interval::closed(0.0, 1e3).contains(s as f64) {
                     return Err(err(
                         &format!("water.levels[{i}].{k}"),
-                        format!("{s} must be non-negative"),
+                        format!("{s} must be finite and lie in [0, 1000]"),
                     ));
                 }
+            }
+            // The level's own values are checked here, so that a bad one is reported under its
+            // key rather than under the base scene's `water.absorption`.
+            for (k, spectrum, scale) in [
+                ("absorption", &l.absorption, l.absorption_scale),
+                ("scattering", &l.scattering, l.scattering_scale),
+            ] {
+                let key = format!("water.levels[{i}].{k}");
+                let values: Vec<f32> = match spectrum {
+                    None => continue,
+                    Some(crate::description::SpectrumSpec::Constant(v)) => vec![*v],
+                    Some(crate::description::SpectrumSpec::Table { wavelengths, values }) => {
+                        crate::spectrum::PiecewiseLinear::new(wavelengths.clone(), values.clone())
+                            .map_err(|e| err(&key, e.to_string()))?;
+                        values.clone()
+                    }
+                };
+                crate::check::Interval::closed(0.0, 1e3)
+                    .check_all(values.iter().map(|&v| v as f64 * scale as f64))
+                    .map_err(|e| err(&key, format!("coefficient (times the level's scale) in 1/m: {e}")))?;
+            }
+            if let Some(p) = &l.phase {
+                p.validate()
+                    .map_err(|e| err(&format!("water.levels[{i}].phase"), e.to_string()))?;
             }
         }
         for (i, s) in spec.lights.setups.iter().enumerate() {
@@ -828,7 +859,11 @@ impl DatasetPlan {
         probes.dedup();
         for i in probes {
             let frame = plan.frame(i);
-            build_scene(&frame.description, &plan.scene_path)?;
+            build_scene(&frame.description, &plan.scene_path).map_err(|source| DatasetError::Frame {
+                path: path.to_path_buf(),
+                index: i,
+                source: Box::new(source),
+            })?;
         }
         Ok(plan)
     }

@@ -117,14 +117,17 @@ impl Light {
         }
     }
 
-    /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the parameters: positions within [`crate::check::MAX_COORDINATE_M`] of the
+    /// origin, powers in [0, [`crate::check::MAX_POWER`]].
+    pub fn validate(&self) -> Result<(), LightError> {
+        let coordinate = crate::check::Interval::coordinate();
+        let placed = |p: &Vec3| p.to_array().iter().all(|&c| coordinate.contains(c as f64));
         let (v, what) = match self {
             Light::Point {
                 intensity, position, ..
             } => {
-                if !position.is_finite() {
-                    return Err("position is not finite".into());
+                if !placed(position) {
+                    return Err(LightError::Position(*position));
                 }
                 (*intensity, "intensity")
             }
@@ -137,10 +140,13 @@ impl Light {
                 ..
             } => {
                 if !(cos_inner >= cos_outer) {
-                    return Err("inner cone angle must not exceed the outer one".into());
+                    return Err(LightError::Cone);
                 }
-                if !(*cos_outer > -1.0 && *cos_inner <= 1.0 && axis.is_finite() && position.is_finite()) {
-                    return Err("cone angles must lie in [0, 180) degrees and the axis must be finite".into());
+                if !(*cos_outer > -1.0 && *cos_inner <= 1.0 && axis.is_finite()) {
+                    return Err(LightError::ConeRange);
+                }
+                if !placed(position) {
+                    return Err(LightError::Position(*position));
                 }
                 (*intensity, "intensity")
             }
@@ -148,16 +154,40 @@ impl Light {
                 irradiance, direction, ..
             } => {
                 if !direction.is_finite() || direction.length_squared() == 0.0 {
-                    return Err("direction must be a finite non-zero vector".into());
+                    return Err(LightError::Direction);
                 }
                 (*irradiance, "irradiance")
             }
         };
-        if !(v >= 0.0) || !v.is_finite() {
-            return Err(format!("{what} = {v} must be finite and non-negative"));
-        }
-        Ok(())
+        crate::check::Interval::power()
+            .check(v as f64)
+            .map_err(|source| LightError::Power { what, source })
     }
+}
+
+/// What is wrong with a [`Light`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LightError {
+    /// The position is not finite or too far from the origin.
+    #[error("position {0} must be finite and within {max} m of the origin", max = crate::check::MAX_COORDINATE_M)]
+    Position(Vec3),
+    /// The inner cone is wider than the outer one.
+    #[error("inner cone angle must not exceed the outer one")]
+    Cone,
+    /// A cone angle out of [0, 180) degrees, or a non-finite axis.
+    #[error("cone angles must lie in [0, 180) degrees and the axis must be finite")]
+    ConeRange,
+    /// A directional light without a direction.
+    #[error("direction must be a finite non-zero vector")]
+    Direction,
+    /// The intensity or irradiance out of range.
+    #[error("{what}: {source}")]
+    Power {
+        /// `intensity` or `irradiance`.
+        what: &'static str,
+        /// The value and its range.
+        source: crate::check::OutOfRange,
+    },
 }
 
 /// ∫ smoothstep(c_o, c_i, c) dc over c ∈ [−1, 1] = (1 − c_i) + (c_i − c_o)/2.

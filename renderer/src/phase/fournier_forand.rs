@@ -60,8 +60,8 @@ impl From<FournierForand> for FournierForandSpec {
 }
 
 impl TryFrom<FournierForandSpec> for FournierForand {
-    type Error = String;
-    fn try_from(s: FournierForandSpec) -> Result<Self, String> {
+    type Error = super::PhaseError;
+    fn try_from(s: FournierForandSpec) -> Result<Self, super::PhaseError> {
         Self::from_backscatter_fraction(s.backscatter_fraction as f64)
     }
 }
@@ -79,7 +79,7 @@ pub fn backscatter_fraction_of(nu: f64, n: f64) -> f64 {
 impl FournierForand {
     /// The FF function with backscatter fraction `b` (n = 1.10); errors if no Junge slope μ in
     /// (3, 5) gives it.
-    pub fn from_backscatter_fraction(b: f64) -> Result<Self, String> {
+    pub fn from_backscatter_fraction(b: f64) -> Result<Self, super::PhaseError> {
         let d180 = delta_180(RELATIVE_INDEX);
         // B increases with μ (ν decreasing): bisection on ν ∈ (−1, 0).
         let (mut lo, mut hi) = (-0.999_f64, -1e-4_f64);
@@ -88,9 +88,7 @@ impl FournierForand {
             backscatter_fraction_of(lo, RELATIVE_INDEX),
         );
         if !(b.is_finite() && b > b_lo && b < b_hi) {
-            return Err(format!(
-                "Fournier-Forand backscatter_fraction = {b} must lie in ({b_lo:.5}, {b_hi:.4}) (Junge slope 3..5, n = 1.10)"
-            ));
+            return Err(super::PhaseError::BackscatterFraction { b, lo: b_lo, hi: b_hi });
         }
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);

@@ -72,10 +72,10 @@ impl WaterMixture {
     }
 
     /// Checks the fraction table and the particle function.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), super::PhaseError> {
         self.molecular_fraction.validate()?;
         if self.molecular_fraction.values.iter().any(|v| !(0.0..=1.0).contains(v)) {
-            return Err("the molecular fraction b_w/b must lie in [0, 1]".into());
+            return Err(super::PhaseError::MolecularFraction);
         }
         self.particle.validate()
     }

@@ -227,7 +227,7 @@ impl ParticlePhase {
     }
 
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PhaseError> {
         match self {
             ParticlePhase::HenyeyGreenstein { g } => validate_hg(*g),
             ParticlePhase::TwoTermHenyeyGreenstein(p) => p.validate(),
@@ -246,12 +246,63 @@ impl ParticlePhase {
     }
 }
 
-fn validate_hg(g: f32) -> Result<(), String> {
-    if g.is_finite() && g.abs() < 1.0 {
+fn validate_hg(g: f32) -> Result<(), PhaseError> {
+    if hg_g_range().contains(g as f64) {
         Ok(())
     } else {
-        Err(format!("Henyey-Greenstein g = {g} must lie in (-1, 1)"))
+        Err(PhaseError::HenyeyGreenstein { key: "g", g })
     }
+}
+
+/// Where a Henyey–Greenstein g may lie: [−[`crate::check::MAX_HG_G`], [`crate::check::MAX_HG_G`]].
+pub fn hg_g_range() -> crate::check::Interval {
+    crate::check::Interval::closed(-crate::check::MAX_HG_G, crate::check::MAX_HG_G)
+}
+
+/// What is wrong with a phase function's parameters.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PhaseError {
+    /// A Henyey–Greenstein asymmetry out of range.
+    #[error(
+        "Henyey-Greenstein {key} = {g} must lie in [-{max}, {max}]",
+        max = crate::check::MAX_HG_G
+    )]
+    HenyeyGreenstein {
+        /// `g`, `g_forward` or `g_backward`.
+        key: &'static str,
+        /// The value.
+        g: f32,
+    },
+    /// A two-term weight out of [0, 1].
+    #[error("two-term HG weight = {0} must lie in [0, 1]")]
+    Weight(f32),
+    /// No Junge slope gives this Fournier–Forand backscatter fraction.
+    #[error("Fournier-Forand backscatter_fraction = {b} must lie in ({lo:.5}, {hi:.4}) (Junge slope 3..5, n = 1.10)")]
+    BackscatterFraction {
+        /// The value asked for.
+        b: f64,
+        /// The smallest fraction reachable.
+        lo: f64,
+        /// The largest fraction reachable.
+        hi: f64,
+    },
+    /// An unknown Petzold station.
+    #[error("unknown Petzold station '{station}' (one of {known})")]
+    UnknownStation {
+        /// The name given.
+        station: String,
+        /// The stations known, comma-separated.
+        known: String,
+    },
+    /// The embedded Petzold table lacks a station's column.
+    #[error("Petzold table lacks column {0}")]
+    MissingColumn(String),
+    /// A molecular fraction out of [0, 1].
+    #[error("the molecular fraction b_w/b must lie in [0, 1]")]
+    MolecularFraction,
+    /// The molecular fraction's table is malformed.
+    #[error(transparent)]
+    Spectrum(#[from] crate::spectrum::SpectrumError),
 }
 
 /// ∫_{θ>π/2} p dω by a midpoint rule in cos θ (200 000 cells).
@@ -354,7 +405,7 @@ impl PhaseFunction {
     }
 
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PhaseError> {
         match self {
             PhaseFunction::Isotropic | PhaseFunction::PureWater => Ok(()),
             PhaseFunction::HenyeyGreenstein { g } => validate_hg(*g),

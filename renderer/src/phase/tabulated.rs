@@ -74,8 +74,8 @@ impl From<TabulatedPhase> for PetzoldSpec {
 }
 
 impl TryFrom<PetzoldSpec> for TabulatedPhase {
-    type Error = String;
-    fn try_from(s: PetzoldSpec) -> Result<Self, String> {
+    type Error = super::PhaseError;
+    fn try_from(s: PetzoldSpec) -> Result<Self, super::PhaseError> {
         Self::petzold(&s.station)
     }
 }
@@ -94,19 +94,19 @@ fn columns() -> &'static (Vec<String>, Vec<Vec<f64>>) {
 
 impl TabulatedPhase {
     /// Petzold's measured VSF of `station` (one of [`PETZOLD_STATIONS`], case and `-`/`_` ignored).
-    pub fn petzold(station: &str) -> Result<Self, String> {
+    pub fn petzold(station: &str) -> Result<Self, super::PhaseError> {
         let key = station.to_ascii_uppercase().replace('-', "_");
         let Some(&(name, _, cum0, _)) = PETZOLD_STATIONS.iter().find(|s| s.0 == key) else {
-            return Err(format!(
-                "unknown Petzold station '{station}' (one of {})",
-                PETZOLD_STATIONS.map(|s| s.0).join(", ")
-            ));
+            return Err(super::PhaseError::UnknownStation {
+                station: station.to_string(),
+                known: PETZOLD_STATIONS.map(|s| s.0).join(", "),
+            });
         };
         let (header, rows) = columns();
         let col = header
             .iter()
             .position(|h| h == name)
-            .ok_or_else(|| format!("Petzold table lacks column {name}"))?;
+            .ok_or_else(|| super::PhaseError::MissingColumn(name.to_string()))?;
         let angles: Vec<f64> = rows.iter().map(|r| r[0].to_radians()).collect();
         let beta: Vec<f64> = rows.iter().map(|r| r[col]).collect();
         Ok(Self::from_vsf(name, &angles, &beta, cum0))

@@ -48,13 +48,13 @@ impl TwoTermHenyeyGreenstein {
     }
 
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), super::PhaseError> {
         if !(0.0..=1.0).contains(&self.weight) {
-            return Err(format!("two-term HG weight = {} must lie in [0, 1]", self.weight));
+            return Err(super::PhaseError::Weight(self.weight));
         }
-        for (k, g) in [("g_forward", self.g_forward), ("g_backward", self.g_backward)] {
-            if !(g.is_finite() && g.abs() < 1.0) {
-                return Err(format!("two-term HG {k} = {g} must lie in (-1, 1)"));
+        for (key, g) in [("g_forward", self.g_forward), ("g_backward", self.g_backward)] {
+            if !super::hg_g_range().contains(g as f64) {
+                return Err(super::PhaseError::HenyeyGreenstein { key, g });
             }
         }
         Ok(())

@@ -193,7 +193,9 @@ impl Constituents {
                 return Err((key.into(), format!("{v} must lie in [{lo}, {hi}]")));
             }
         }
-        self.particle_phase.validate().map_err(|m| ("particle_phase".into(), m))
+        self.particle_phase
+            .validate()
+            .map_err(|e| ("particle_phase".into(), e.to_string()))
     }
 
     /// The IOPs on [`grid`].
