@@ -1,6 +1,9 @@
 //! Writing a rendered frame (DESIGN.md's frame contract): `NAME.exr` (all layers, f32),
 //! `NAME.png` (the 8-bit image as the camera stores it) and `NAME.json` (every parameter needed to
-//! reproduce and to score the frame). Each file is written to a temporary name and renamed.
+//! reproduce and to score the frame). The files are written under temporary names
+//! (`.NAME.PID.partial.EXT`) and renamed into place together once all are written, the sidecar
+//! last, so a failed or killed write never leaves a new EXR beside an old PNG and JSON;
+//! temporaries that a killed process left for `NAME` are removed first.
 
 use std::path::{Path, PathBuf};
 
@@ -116,11 +119,88 @@ pub fn write_frame(
         path: dir.to_path_buf(),
         source: e,
     })?;
+    remove_stale_partials(dir, name);
     let paths = FramePaths {
         exr: dir.join(format!("{name}.exr")),
         png: dir.join(format!("{name}.png")),
         json: dir.join(format!("{name}.json")),
     };
+    let jpg = dir.join(format!("{name}.jpg"));
+    let staged = FramePaths {
+        exr: partial_path(dir, name, "exr"),
+        png: partial_path(dir, name, "png"),
+        json: partial_path(dir, name, "json"),
+    };
+    let staged_jpg = partial_path(dir, name, "jpg");
+    let written = write_staged(&staged, &staged_jpg, frame, scene, desc, scene_file, options);
+    let renamed = written.and_then(|has_jpg| {
+        let mut moves = vec![(&staged.exr, &paths.exr), (&staged.png, &paths.png)];
+        if has_jpg {
+            moves.push((&staged_jpg, &jpg));
+        }
+        moves.push((&staged.json, &paths.json));
+        for (from, to) in moves {
+            std::fs::rename(from, to).map_err(|e| RenderError::Io {
+                path: to.clone(),
+                source: e,
+            })?;
+        }
+        Ok(())
+    });
+    if renamed.is_err() {
+        for p in [&staged.exr, &staged.png, &staged.json, &staged_jpg] {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+    renamed.map(|()| paths)
+}
+
+/// The temporary name of `NAME.EXT` in `dir` while this process writes it.
+fn partial_path(dir: &Path, name: &str, ext: &str) -> PathBuf {
+    dir.join(format!(".{name}.{}.partial.{ext}", std::process::id()))
+}
+
+/// Whether process `pid` may still be running (and so own its temporaries). Where `/proc` does
+/// not exist, only this process counts as running.
+fn process_alive(pid: u32) -> bool {
+    pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Removes `.NAME.PID.partial.*` and `.PID.NAME.*.tmp*` files that a process no longer running
+/// left in `dir`.
+fn remove_stale_partials(dir: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix('.') else { continue };
+        let pid = if let Some(after) = rest.strip_prefix(name).and_then(|r| r.strip_prefix('.')) {
+            // `.NAME.PID.partial.EXT`
+            after
+                .split_once('.')
+                .filter(|(_, tail)| tail.starts_with("partial."))
+                .and_then(|(pid, _)| pid.parse::<u32>().ok())
+        } else {
+            // `.PID.NAME.EXT.tmp.EXT` (a single file written atomically)
+            rest.split_once('.')
+                .filter(|(_, tail)| tail.starts_with(&format!("{name}.")) && tail.contains(".tmp"))
+                .and_then(|(pid, _)| pid.parse::<u32>().ok())
+        };
+        if pid.is_some_and(|p| !process_alive(p)) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Writes the frame's files under the `staged` names; returns whether a JPEG was written.
+fn write_staged(
+    paths: &FramePaths,
+    jpg: &Path,
+    frame: &RenderedFrame,
+    scene: &Scene,
+    desc: &SceneDescription,
+    scene_file: &Path,
+    options: &RenderOptions,
+) -> Result<bool, RenderError> {
     frame.image.write_exr(&paths.exr)?;
     // The stored image: the radiance arriving at the port, times the port's Fresnel transmittance
     // at each pixel centre and `render.exposure`, through the sensor if one is given.
@@ -146,18 +226,19 @@ pub fn write_frame(
         }
     }
     let mut noise = None;
+    let mut has_jpg = false;
     match &scene.sensor {
         Some(sensor) => {
             let out = turbid_core::sensor::apply_sensor(&beauty, sensor, &scene.camera, options.seed)?;
             turbid_core::image::write_png_rgb8(&paths.png, w, h, &out.stored_srgb8)?;
             if let Some(jpeg) = &out.jpeg {
-                let jpg = dir.join(format!("{name}.jpg"));
-                write_atomically(&jpg, |tmp| {
+                write_atomically(jpg, |tmp| {
                     std::fs::write(tmp, jpeg).map_err(|e| turbid_core::CoreError::Io {
-                        path: jpg.clone(),
+                        path: jpg.to_path_buf(),
                         source: e,
                     })
                 })?;
+                has_jpg = true;
             }
             noise = Some(out.noise);
         }
@@ -199,5 +280,5 @@ pub fn write_frame(
             source: e,
         })
     })?;
-    Ok(paths)
+    Ok(has_jpg)
 }

@@ -121,6 +121,8 @@ pub fn generate(plan: &DatasetPlan, options: &GenerateOptions) -> Result<Generat
         });
     }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    // Held until this function returns; the operating system drops it if the process dies.
+    let _lock = lock_folder(dir, &manifest_name(options.shard))?;
     let manifest_path = dir.join(manifest_name(options.shard));
     let wanted: Vec<u64> = (0..plan.count())
         .filter(|i| options.shard.is_none_or(|s| s.contains(*i)))
@@ -383,6 +385,45 @@ fn write_truth(
     })?;
     names.insert(0, write_text(dir, &format!("{}.truth.json", frame.name), &text)?);
     Ok(names)
+}
+
+/// Takes an exclusive lock on `.MANIFEST.lock` in `dir`, so that two runs of one shard cannot
+/// write one folder (each would rewrite the manifest without the other's frames). The lock
+/// file holds the holder's process id for the message of the run that is refused; the lock
+/// itself is the operating system's (`flock`), released when the holder exits or is killed.
+fn lock_folder(dir: &Path, manifest: &str) -> Result<std::fs::File, DatasetError> {
+    use std::io::Write;
+    let path = dir.join(format!(".{manifest}.lock"));
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io(&path))?;
+    match file.try_lock() {
+        Ok(()) => {
+            file.set_len(0).map_err(io(&path))?;
+            writeln!(file, "pid {}", std::process::id()).map_err(io(&path))?;
+            Ok(file)
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            let holder = match holder.trim() {
+                "" => "a process".to_string(),
+                h => h.to_string(),
+            };
+            Err(DatasetError::Locked {
+                dir: dir.to_path_buf(),
+                message: format!(
+                    "another turbid dataset run ({holder}) is writing {manifest} here (lock {}): wait for it to \
+                     finish, or choose another --out",
+                    path.display()
+                ),
+            })
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(io(&path)(e)),
+    }
 }
 
 /// Removes temporary files that a killed run of this shard left: `.PID.NAME.*.tmp*` of its
