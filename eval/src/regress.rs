@@ -274,8 +274,31 @@ pub fn read_scores(path: &Path) -> Result<BTreeMap<String, Score>, RunError> {
     let scores = v
         .get("scores")
         .ok_or_else(|| RunError::Format(format!("{}: no \"scores\" (not a Turbid results file)", path.display())))?;
-    serde_json::from_value(scores.clone())
-        .map_err(|e| RunError::Format(format!("{}: malformed \"scores\": {e}", path.display())))
+    let table = scores
+        .as_object()
+        .ok_or_else(|| RunError::Format(format!("{}: \"scores\" is not a table of scores", path.display())))?;
+    if table.is_empty() {
+        return Err(RunError::Format(format!(
+            "{}: \"scores\" is empty: a gate over no scores would pass anything",
+            path.display()
+        )));
+    }
+    let mut out = BTreeMap::new();
+    for (key, entry) in table {
+        // A NaN score is written as null; name it rather than failing on the whole table.
+        if let Some(v) = entry.get("value")
+            && !v.as_f64().is_some_and(f64::is_finite)
+        {
+            return Err(RunError::Format(format!(
+                "{}: scores.\"{key}\".value is {v}, not a finite number",
+                path.display()
+            )));
+        }
+        let score: Score = serde_json::from_value(entry.clone())
+            .map_err(|e| RunError::Format(format!("{}: scores.\"{key}\": malformed score: {e}", path.display())))?;
+        out.insert(key.clone(), score);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -16,6 +16,8 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
+
 use turbid_render::build::{Overrides, apply_overrides, build_scene, load_description, parse_description};
 use turbid_render::integrator::IntegratorSettings;
 use turbid_render::render::{RenderOptions, RenderedFrame, render};
@@ -69,7 +71,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 3)]
     pub repeats: u32,
     /// Threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
     /// Write the figures as JSON here.
     #[arg(long)]
@@ -104,6 +106,24 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let modes = usize::from(args.suite.is_some()) + usize::from(args.perf) + usize::from(args.quality);
     if modes > 1 {
         anyhow::bail!("give one of --suite, --perf and --quality");
+    }
+    if let Some(a) = &args.algorithms
+        && (a.is_empty() || a.iter().any(|n| n.trim().is_empty()))
+    {
+        anyhow::bail!(
+            "--algorithms {:?}: an empty name (give a comma-separated list, or leave it out for all)",
+            a.join(",")
+        );
+    }
+    // The JSON's folder is checked before minutes of rendering, not after.
+    if let Some(p) = &args.json {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(".".as_ref());
+        if !dir.is_dir() {
+            anyhow::bail!("--json {}: the folder {} does not exist", p.display(), dir.display());
+        }
+        if p.is_dir() {
+            anyhow::bail!("--json {}: is a folder, not a file", p.display());
+        }
     }
     if let Some(suite) = &args.suite {
         return run_suite(suite, args);
@@ -197,7 +217,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(p) = &args.json {
-        std::fs::write(p, serde_json::to_string_pretty(&serde_json::Value::Object(report))?)?;
+        std::fs::write(p, serde_json::to_string_pretty(&serde_json::Value::Object(report))?)
+            .with_context(|| format!("--json {}: cannot write", p.display()))?;
     }
     Ok(())
 }

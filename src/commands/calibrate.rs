@@ -157,7 +157,12 @@ fn read_inputs(args: &CalibrateArgs) -> anyhow::Result<Inputs> {
     };
     if args.inputs.len() == 1 && is_json(&args.inputs[0]) {
         let file = CorrespondenceFile::read(&args.inputs[0])?;
-        let views = file.views()?;
+        let views = file
+            .views()
+            .with_context(|| format!("{}: views", args.inputs[0].display()))?;
+        if views.is_empty() {
+            bail!("{}: views: the file holds no views", args.inputs[0].display());
+        }
         return Ok(Inputs {
             width: file.image_width,
             height: file.image_height,
@@ -229,6 +234,13 @@ fn write_camera(out: &Path, camera: &Camera) -> anyhow::Result<()> {
 
 /// Runs the calibration and writes the outputs.
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
+    calibrate(args).with_context(|| {
+        let names: Vec<String> = args.inputs.iter().map(|p| p.display().to_string()).collect();
+        format!("calibrating from {}", names.join(", "))
+    })
+}
+
+fn calibrate(args: &CalibrateArgs) -> anyhow::Result<()> {
     let inputs = read_inputs(args)?;
     if inputs.views.is_empty() {
         bail!("no usable views ({} failed detection)", inputs.failed.len());

@@ -42,7 +42,7 @@ pub struct DatasetArgs {
     #[arg(long)]
     pub resume: bool,
     /// Worker threads (default: one per core). The output does not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
 }
 
@@ -115,9 +115,6 @@ fn render(args: &DatasetArgs) -> anyhow::Result<()> {
     let (Some(spec), Some(out)) = (&args.spec, &args.out) else {
         anyhow::bail!("turbid dataset needs SPEC and --out DIR (or a subcommand: plan, merge)");
     };
-    if args.threads == Some(0) {
-        anyhow::bail!("--threads must be at least 1");
-    }
     let shard = match args.shard {
         Some(s) => Some(s),
         None => shard_from_environment(|k| std::env::var(k).ok(), args.shard_count, args.shard_base)?.map(|a| {

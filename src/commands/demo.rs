@@ -15,7 +15,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "demo")]
     pub out: PathBuf,
     /// Threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
     /// A tiny suite (seconds; for the tests). Also set by TURBID_DEMO_TINY=1.
     #[arg(long, hide = true)]

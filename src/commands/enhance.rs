@@ -16,6 +16,11 @@
 //! `{"homographies": [[h00, h01, h02, h10, h11, h12, h20, h21, h22], ...]}` or the bare list,
 //! one row-major 3×3 per frame, mapping that frame's pixel coordinates (x right, y down, pixel
 //! centres at i + 0.5) to a common reference plane. Without it, translations are estimated.
+//!
+//! Inputs must be finite: a NaN or an infinity in R, G or B (or a NaN in a range map) is refused
+//! with the file, channel and pixel, not repaired, since every algorithm spreads it over the
+//! image. No output may replace an input, and no two outputs may share a path (two inputs of
+//! one file name from different folders): both are refused before anything is computed.
 
 use std::path::{Path, PathBuf};
 
@@ -94,6 +99,45 @@ fn read_rgb(path: &Path) -> anyhow::Result<Image> {
     Ok(img)
 }
 
+/// The first pixel of R, G or B that is NaN or infinite: (channel, x, y, value).
+fn first_non_finite(img: &Image) -> Option<(&'static str, usize, usize, f32)> {
+    ["R", "G", "B"].into_iter().find_map(|c| {
+        let plane = img.plane(c)?;
+        let i = plane.iter().position(|v| !v.is_finite())?;
+        Some((c, i % img.width().max(1), i / img.width().max(1), plane[i]))
+    })
+}
+
+/// Refuses outputs that would replace an input or one another. `outputs` pairs each output
+/// path with the input it comes from.
+fn check_outputs(outputs: &[(PathBuf, PathBuf)], inputs: &[&Path]) -> anyhow::Result<()> {
+    let canonical_inputs: Vec<(PathBuf, &Path)> = inputs
+        .iter()
+        .filter_map(|p| std::fs::canonicalize(p).ok().map(|c| (c, *p)))
+        .collect();
+    let mut seen: std::collections::HashMap<&Path, &Path> = std::collections::HashMap::new();
+    for (dst, src) in outputs {
+        if let Some(other) = seen.insert(dst.as_path(), src.as_path()) {
+            bail!(
+                "{} and {} would both be written to {}: give inputs with distinct file names",
+                other.display(),
+                src.display(),
+                dst.display()
+            );
+        }
+        if let Ok(c) = std::fs::canonicalize(dst)
+            && let Some((_, input)) = canonical_inputs.iter().find(|(ci, _)| *ci == c)
+        {
+            bail!(
+                "--out: {} would overwrite the input {}: choose another --out",
+                dst.display(),
+                input.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// The input files: the arguments, or the image files of a single folder argument.
 fn expand_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     if inputs.len() == 1 && inputs[0].is_dir() {
@@ -128,6 +172,14 @@ fn read_range(path: &Path, w: usize, h: usize) -> anyhow::Result<Vec<f32>> {
             img.channel_names().join(", ")
         ),
     };
+    if let Some(i) = plane.iter().position(|v| v.is_nan()) {
+        bail!(
+            "{}: the range at pixel ({}, {}) is NaN (+inf, no surface, is allowed)",
+            path.display(),
+            i % img.width().max(1),
+            i / img.width().max(1)
+        );
+    }
     if img.width() != w || img.height() != h {
         bail!(
             "{}: the range map is {}x{}, the image {w}x{h}",
@@ -237,7 +289,47 @@ pub fn run(args: &EnhanceArgs) -> anyhow::Result<()> {
     if algo.is_sequence() && files.len() < 2 {
         bail!("{} needs a sequence: several images, or a folder of them", algo.name());
     }
+    // Where each frame goes, checked before anything is read or computed.
+    let outputs: Vec<(PathBuf, PathBuf)> = if algo.is_sequence() {
+        if out_path.exists() && !out_path.is_dir() {
+            bail!(
+                "--out {}: exists and is not a folder (a sequence writes a folder)",
+                out_path.display()
+            );
+        }
+        files
+            .iter()
+            .map(|src| {
+                let name = src
+                    .file_name()
+                    .with_context(|| format!("{}: input without a file name", src.display()))?;
+                let mut dst = out_path.join(name);
+                if !matches!(image_ext(&dst).as_deref(), Some("exr" | "png")) {
+                    dst.set_extension("png");
+                }
+                Ok((dst, src.clone()))
+            })
+            .collect::<anyhow::Result<_>>()?
+    } else {
+        if !matches!(image_ext(out_path).as_deref(), Some("exr" | "png")) {
+            bail!("{}: the output must be .png or .exr", out_path.display());
+        }
+        vec![(out_path.clone(), files[0].clone())]
+    };
+    let mut all_inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    all_inputs.extend(args.range.as_deref());
+    all_inputs.extend(args.homographies.as_deref());
+    check_outputs(&outputs, &all_inputs)?;
     let frames: Vec<Image> = files.iter().map(|p| read_rgb(p)).collect::<anyhow::Result<_>>()?;
+    for (f, p) in frames.iter().zip(&files) {
+        if let Some((c, x, y, v)) = first_non_finite(f) {
+            bail!(
+                "{}: channel {c} at pixel ({x}, {y}) is {v}: inputs must be finite (NaN and infinities are refused, \
+                 not repaired)",
+                p.display()
+            );
+        }
+    }
     let (w, h) = (frames[0].width(), frames[0].height());
     for (f, p) in frames.iter().zip(&files).skip(1) {
         if f.width() != w || f.height() != h {
@@ -270,13 +362,8 @@ pub fn run(args: &EnhanceArgs) -> anyhow::Result<()> {
     let out = algo.run(&input, &params)?;
     if algo.is_sequence() {
         std::fs::create_dir_all(out_path).with_context(|| format!("cannot create {}", out_path.display()))?;
-        for (k, (img, src)) in out.images.iter().zip(&files).enumerate() {
-            let name = src.file_name().context("input without a file name")?;
-            let mut dst = out_path.join(name);
-            if !matches!(image_ext(&dst).as_deref(), Some("exr" | "png")) {
-                dst.set_extension("png");
-            }
-            write_image(&dst, img, &out, k)?;
+        for (k, (img, (dst, _))) in out.images.iter().zip(&outputs).enumerate() {
+            write_image(dst, img, &out, k)?;
         }
     } else {
         write_image(out_path, out.image(), &out, 0)?;

@@ -33,13 +33,13 @@ pub struct RenderArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Worker threads (default: one per core). The output does not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
     /// Image size as WIDTHxHEIGHT (overrides `render.resolution`; the field of view is kept).
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<[u32; 2]>,
-    /// Base name of the output files (default: the scene file's stem).
-    #[arg(long)]
+    /// Base name of the output files (default: the scene file's stem): a file name, not a path.
+    #[arg(long, value_parser = parse_name)]
     pub name: Option<String>,
     /// Render a sequence of this many frames (with flicker-free truth and registration truth).
     #[arg(long)]
@@ -68,11 +68,28 @@ pub fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
     Ok([w, h])
 }
 
+/// Parses `--name`: a base name that stays inside `--out` (no separators, not `.` or `..`, no
+/// leading dot, which would hide the files and collide with the temporaries).
+pub fn parse_name(s: &str) -> Result<String, String> {
+    if s.is_empty() || s.starts_with('.') || s.contains(['/', '\\', '\0']) || s.len() > 200 {
+        return Err(format!(
+            "'{s}' is not a file base name: no '/', '\\' or leading '.', at most 200 bytes"
+        ));
+    }
+    Ok(s.to_string())
+}
+
+/// Fails unless `out` is a folder or does not exist yet (checked before rendering).
+pub fn check_out_folder(out: &std::path::Path) -> anyhow::Result<()> {
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {}: exists and is not a folder", out.display());
+    }
+    Ok(())
+}
+
 /// Renders the scene and writes the frame.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    if args.threads == Some(0) {
-        anyhow::bail!("--threads must be at least 1");
-    }
+    check_out_folder(&args.out)?;
     let mut desc = load_description(&args.scene)?;
     apply_overrides(
         &mut desc,
@@ -88,8 +105,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     }
     let r = &desc.render;
     let options = RenderOptions::from_section(r, args.threads, true);
-    let frame = render(&scene, &options).map_err(anyhow::Error::msg)?;
     let name = base_name(args);
+    refuse_overwriting_scene(args, &name)?;
+    let frame = render(&scene, &options).map_err(anyhow::Error::msg)?;
     let paths = write_frame(&args.out, &name, &frame, &scene, &desc, &args.scene, &options)
         .with_context(|| format!("writing the frame into {}", args.out.display()))?;
     let s = frame.stats;
@@ -109,6 +127,22 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         paths.png.display(),
         paths.json.display()
     );
+    Ok(())
+}
+
+/// Fails if one of the output files would replace the scene file itself.
+fn refuse_overwriting_scene(args: &RenderArgs, name: &str) -> anyhow::Result<()> {
+    let scene = std::fs::canonicalize(&args.scene).with_context(|| format!("{}", args.scene.display()))?;
+    for ext in ["exr", "png", "json", "jpg"] {
+        let out = args.out.join(format!("{name}.{ext}"));
+        if std::fs::canonicalize(&out).is_ok_and(|o| o == scene) {
+            anyhow::bail!(
+                "{}: the output {} would overwrite the scene file",
+                args.scene.display(),
+                out.display()
+            );
+        }
+    }
     Ok(())
 }
 
