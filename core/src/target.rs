@@ -457,7 +457,8 @@ impl Target {
         positive("texels per metre", texels_per_metre)?;
         let width = (size_m[0] * texels_per_metre).round() as usize;
         let height = (size_m[1] * texels_per_metre).round() as usize;
-        if width < 2 || height < 2 || width * height > 64 << 20 {
+        // `as usize` saturates a huge product, and a wrapped `width * height` could pass.
+        if width < 2 || height < 2 || width.checked_mul(height).is_none_or(|n| n > 64 << 20) {
             return Err(TargetError(format!(
                 "a raster of {width}x{height} texels (between 2x2 and 64 Mi texels)"
             )));

@@ -832,6 +832,13 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
                 rgb(ctx, &format!("{key}.dark"), *dark)?,
                 rgb(ctx, &format!("{key}.light"), *light)?,
             );
+            let texels = size_m[0] * texels_per_metre * size_m[1] * texels_per_metre;
+            if !(texels <= (64u64 << 20) as f64) {
+                return Err(ctx.err(
+                    format!("{key}.texels_per_metre"),
+                    format!("{texels_per_metre} gives {texels} texels over {size_m:?} m, more than 64 Mi"),
+                ));
+            }
             let raster = target
                 .raster(*size_m, *texels_per_metre)
                 .map_err(|e| ctx.err(key, e.to_string()))?;
