@@ -240,7 +240,12 @@ fn mutated_shipped_scenes_are_refused_or_built_never_a_panic_or_nan() {
     let start = std::time::Instant::now();
     let (mut built, mut total) = (0, 0);
     let mut failures = Vec::new();
-    for path in shipped_scenes() {
+    // `TURBID_MUTATION_SCENE=reef` limits a local run to the scenes whose name holds it.
+    let only = std::env::var("TURBID_MUTATION_SCENE").unwrap_or_default();
+    for path in shipped_scenes()
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains(&only))
+    {
         let scene_start = std::time::Instant::now();
         let mut base: Value = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         shrink(&mut base);
@@ -258,7 +263,16 @@ fn mutated_shipped_scenes_are_refused_or_built_never_a_panic_or_nan() {
             }
             let Ok(text) = toml::to_string(&v) else { continue };
             total += 1;
-            match exercise(&text, &path, k % 8 == 0) {
+            let t = std::time::Instant::now();
+            let result = exercise(&text, &path, k % 8 == 0);
+            if t.elapsed().as_secs_f64() > 1.0 {
+                eprintln!(
+                    "{} mutation {k}: {:.1} s\n{text}",
+                    path.display(),
+                    t.elapsed().as_secs_f64()
+                );
+            }
+            match result {
                 Ok(b) => built += b as u32,
                 Err(e) => failures.push(format!("{} mutation {k}: {e}\n{text}", path.display())),
             }
