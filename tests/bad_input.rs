@@ -456,9 +456,9 @@ fn exr_bytes(values: [f32; 3], bad: f32) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.exr");
     let mut img = turbid_core::Image::new(4, 4, &["R", "G", "B"]);
-    for c in 0..3 {
+    for (c, value) in values.into_iter().enumerate() {
         for v in img.plane_at_mut(c).iter_mut() {
-            *v = values[c];
+            *v = value;
         }
     }
     img.plane_at_mut(1)[5] = bad;

@@ -66,7 +66,7 @@ impl Ctx<'_> {
         RenderError::Invalid {
             path: self.path.to_path_buf(),
             key: key.into(),
-            source: source.into(),
+            source: Box::new(source.into()),
         }
     }
 
@@ -744,7 +744,7 @@ fn shape_meshes(ctx: &Ctx, skey: &str, shape: &ShapeSpec) -> Result<Vec<(Triangl
                 path: ctx.path.to_path_buf(),
                 key: format!("{skey}.file"),
                 asset: asset.clone(),
-                source,
+                source: Box::new(source),
             })?;
             imported
                 .into_iter()
@@ -803,7 +803,7 @@ fn material(ctx: &Ctx, key: &str, m: &MaterialSpec) -> Result<Material, RenderEr
                     path: ctx.path.to_path_buf(),
                     key: format!("{key}.texture"),
                     asset,
-                    source,
+                    source: Box::new(source),
                 })?;
                 Material::Diffuse { albedo: tex }
             }

@@ -50,8 +50,8 @@ pub enum RenderError {
         path: PathBuf,
         /// The key, e.g. `objects[0].shape.size` or `lights[1]`.
         key: String,
-        /// What is wrong.
-        source: InvalidValue,
+        /// What is wrong (boxed: the variants carry values and keep `RenderError` small).
+        source: Box<InvalidValue>,
     },
     /// A mesh or texture file could not be imported.
     #[error("{path}: {key}: asset {asset}: {source}")]
@@ -63,7 +63,7 @@ pub enum RenderError {
         /// The asset's path.
         asset: PathBuf,
         /// What is wrong.
-        source: crate::import::ImportError,
+        source: Box<crate::import::ImportError>,
     },
     /// Writing the output failed.
     #[error(transparent)]

@@ -127,7 +127,7 @@ fn mutate(scene: &Value, rng: &mut Rng) -> Value {
     let path = all[rng.below(all.len())].clone();
     let node = at(&mut v, &path);
     match (rng.below(5), &mut *node) {
-        (0 | 1 | 2, Value::Float(_) | Value::Integer(_)) => {
+        (0..=2, Value::Float(_) | Value::Integer(_)) => {
             *node = if rng.below(4) == 0 {
                 Value::Integer(NASTY_INTEGERS[rng.below(NASTY_INTEGERS.len())])
             } else {
