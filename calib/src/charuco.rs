@@ -11,14 +11,17 @@
 //!    farthest from that diagonal on either side); the component is a candidate when the
 //!    quadrilateral covers its hull (area ratio > 0.8: a hull of pixel corners has staircase
 //!    margins) and the component fills ≥ 40 % of it.
-//! 2. **Decoding**: the homography of the quadrilateral from the marker's 6 × 6 cell grid
-//!    samples each cell at 3 × 3 points of its central half. The dark level is the median of
-//!    the 20 border cells, the light level the median of the 5 lightest bit cells (every code
-//!    has ≥ 5 light bits); the threshold lies halfway. At least 18 border cells must be dark,
-//!    the contrast must pass the detector's threshold, and the 16 bits, read in each of the
-//!    four cyclic orders of the quadrilateral, must lie within 2 bits of a code of
-//!    [`MARKERS_4X4`] (minimum distance 5: at most one code and one rotation can match).
-//!    An id decoded twice is dropped (both copies).
+//! 2. **Decoding**: the homography of the quadrilateral from the marker's (n + 2) × (n + 2)
+//!    cell grid (n × n bits of the board's [`Dictionary`] and a border of one cell) samples each
+//!    cell at 3 × 3 points of its central half. The dark level is the median of the 4 (n + 1)
+//!    border cells, the light level the median of the k lightest bit cells, k the fewest light
+//!    bits of a code of the dictionary (5 for Turbid's); the threshold lies halfway. At least
+//!    nine tenths of the border cells (18 of 20 for n = 4) must be dark, the contrast must pass
+//!    the detector's threshold, and the n² bits, read in each of the four cyclic orders of the
+//!    quadrilateral, must lie within ⌊(d − 1) / 2⌋ bits of a code of the dictionary, d its least
+//!    distance under rotations (2 bits of Turbid's, d = 5; 1 of OpenCV's DICT_4X4_50, 3 of
+//!    DICT_5X5_100): at most one code and one rotation can match. An id decoded twice is dropped
+//!    (both copies), as are ids beyond the board's markers.
 //! 3. **Corner interpolation**: each inner corner touches two light squares; where at least one
 //!    of their markers was decoded, the homography from those markers' corners (board → image,
 //!    a local homography, so lens distortion and refraction hardly matter) predicts the corner.
@@ -42,7 +45,7 @@ use crate::circles::{components_with_pixels, dark_mask};
 use crate::detect::{
     DetectOptions, DetectionFailure, Normalised, apply, convex_hull, normalise, quad_area, refine_corner,
 };
-use crate::target::{CharucoBoard, MARKERS_4X4};
+use crate::target::{CharucoBoard, Dictionary};
 use crate::zhang::homography;
 
 /// A decoded marker.
@@ -76,7 +79,7 @@ impl CharucoDetection {
     }
 }
 
-fn hamming(a: u16, b: u16) -> u32 {
+fn hamming(a: u64, b: u64) -> u32 {
     (a ^ b).count_ones()
 }
 
@@ -105,18 +108,26 @@ fn outline_quad(hull: &[DVec2]) -> Option<([DVec2; 4], f64)> {
     Some((q, quad_area(&q).abs()))
 }
 
-/// Decodes a quadrilateral (positive area, any starting corner).
-fn decode(img: &crate::detect::Gray, quad: &[DVec2; 4], threshold_contrast: f64) -> Option<(DetectedMarker, f64)> {
+/// Decodes a quadrilateral (positive area, any starting corner) as a marker of `dictionary`.
+fn decode(
+    img: &crate::detect::Gray,
+    quad: &[DVec2; 4],
+    threshold_contrast: f64,
+    dictionary: Dictionary,
+) -> Option<(DetectedMarker, f64)> {
+    let n = dictionary.marker_bits();
+    let g = n + 2;
+    let side = g as f64;
     let cells = [
         DVec2::new(0.0, 0.0),
-        DVec2::new(6.0, 0.0),
-        DVec2::new(6.0, 6.0),
-        DVec2::new(0.0, 6.0),
+        DVec2::new(side, 0.0),
+        DVec2::new(side, side),
+        DVec2::new(0.0, side),
     ];
     for rot in 0..4 {
         let q: Vec<DVec2> = (0..4).map(|k| quad[(k + rot) % 4]).collect();
         let hm = homography(&cells, &q).ok()?;
-        let mut value = [[0.0f64; 6]; 6];
+        let mut value = vec![vec![0.0f64; g]; g];
         for (cv, row) in value.iter_mut().enumerate() {
             for (cu, v) in row.iter_mut().enumerate() {
                 let mut acc = 0.0;
@@ -133,7 +144,7 @@ fn decode(img: &crate::detect::Gray, quad: &[DVec2; 4], threshold_contrast: f64)
         let mut inner: Vec<f64> = Vec::new();
         for (cv, row) in value.iter().enumerate() {
             for (cu, v) in row.iter().enumerate() {
-                if cu == 0 || cv == 0 || cu == 5 || cv == 5 {
+                if cu == 0 || cv == 0 || cu == g - 1 || cv == g - 1 {
                     border.push(*v);
                 } else {
                     inner.push(*v);
@@ -144,27 +155,30 @@ fn decode(img: &crate::detect::Gray, quad: &[DVec2; 4], threshold_contrast: f64)
         let mut sorted_inner = inner.clone();
         sorted_inner.sort_by(f64::total_cmp);
         let dark = border[border.len() / 2];
-        let light = sorted_inner[sorted_inner.len() - 3]; // the median of the 5 lightest
+        // The median of the k lightest, k the fewest light bits of a code.
+        let k = (dictionary.min_light_bits() as usize).clamp(1, sorted_inner.len());
+        let light = sorted_inner[sorted_inner.len() - 1 - k / 2];
         let contrast = light - dark;
         if !(contrast > threshold_contrast) {
             return None;
         }
         let t = 0.5 * (dark + light);
-        if border.iter().filter(|v| **v < t).count() < 18 {
+        if border.iter().filter(|v| **v < t).count() < border.len() - border.len() / 10 {
             return None;
         }
-        let mut code = 0u16;
+        let mut code = 0u64;
         for (k, v) in inner.iter().enumerate() {
             if *v > t {
                 code |= 1 << k;
             }
         }
-        if let Some((id, d)) = MARKERS_4X4
+        if let Some((id, d)) = dictionary
+            .codes()
             .iter()
             .enumerate()
             .map(|(id, c)| (id, hamming(*c, code)))
             .min_by_key(|x| x.1)
-            && d <= 2
+            && d <= dictionary.correctable_bits()
         {
             return Some((
                 DetectedMarker {
@@ -233,7 +247,7 @@ pub fn detect_charuco(
         }
         candidates += 1;
         // 2. Decode on the lightly smoothed image.
-        if let Some(m) = decode(&fine, &quad, cell_threshold)
+        if let Some(m) = decode(&fine, &quad, cell_threshold, board.dictionary)
             && !found
                 .iter()
                 .any(|f| f.0.id == m.0.id && (f.0.corners[0] - m.0.corners[0]).length() < 3.0)

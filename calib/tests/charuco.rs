@@ -1,6 +1,7 @@
 //! Coded-board detection on synthetic images made by exact ray casting through core's camera:
-//! whole and partial views, an underwater look, failure in turbid water, and Zhang's method on
-//! partial views that each see a different subset of the corners.
+//! whole and partial views, an underwater look, failure in turbid water, Zhang's method on
+//! partial views that each see a different subset of the corners, and boards of OpenCV's
+//! dictionaries (4 × 4 to 6 × 6 bits), which are decoded with their own bit count.
 
 mod common;
 
@@ -8,7 +9,7 @@ use common::{Look, render_pattern};
 use glam::{DVec2, DVec3};
 use turbid_calib::charuco::detect_charuco;
 use turbid_calib::detect::{DetectOptions, DetectionFailure};
-use turbid_calib::target::{CharucoBoard, Target};
+use turbid_calib::target::{CharucoBoard, Dictionary, Target};
 use turbid_calib::{BoardPose, Model, zhang};
 use turbid_core::camera::{BrownConrady, Camera, Lens};
 
@@ -40,7 +41,10 @@ fn clear() -> Look {
 
 /// (number of corners, max error px) of one view, checking every corner against the truth.
 fn check(cam: &Camera, pose: &BoardPose, look: &Look, seed: u64) -> (usize, f64, usize) {
-    let b = board();
+    check_board(board(), cam, pose, look, seed)
+}
+
+fn check_board(b: CharucoBoard, cam: &Camera, pose: &BoardPose, look: &Look, seed: u64) -> (usize, f64, usize) {
     let img = render_pattern(cam, pose, &pattern(b), look, seed);
     let d = detect_charuco(&img, &b, &DetectOptions::default()).unwrap();
     let mut worst: f64 = 0.0;
@@ -76,6 +80,45 @@ fn whole_board_all_corners_identified_within_a_tenth_of_a_pixel() {
     assert!(n >= 16, "{n}");
     // Noise-limited: 1 % noise on a contrast of 0.3.
     assert!(e < 0.15, "{e}");
+}
+
+#[test]
+fn boards_of_opencv_dictionaries_are_decoded_with_their_bit_count() {
+    let look = Look {
+        dark: [0.02, 0.12, 0.18],
+        light: [0.08, 0.38, 0.45],
+        background: [0.05, 0.25, 0.3],
+        blur_sigma: 0.7,
+        noise: 0.01,
+    };
+    // A 640 × 480 view: 8 × 8 cells of a 6 × 6-bit marker need ≥ 3 px each.
+    let cam = Camera::pinhole_from_fov(640, 480, 60f64.to_radians())
+        .unwrap()
+        .with_lens(Lens::BrownConrady(BrownConrady::new(-0.08, 0.01, 0.0, 0.0, 0.0)));
+    for (k, name) in ["DICT_4X4_50", "DICT_5X5_100", "DICT_6X6_250", "DICT_APRILTAG_36h11"]
+        .iter()
+        .enumerate()
+    {
+        let d = Dictionary::from_name(name).unwrap();
+        let b = CharucoBoard::with_dictionary(6, 5, 0.04, 0.03, d).unwrap();
+        let (n, e, m) = check_board(b, &cam, &whole(), &clear(), 20 + k as u64);
+        eprintln!("{name}, clear: {n}/20 corners, {m}/15 markers, max error {e:.4} px");
+        assert_eq!((n, m), (20, 15), "{name}");
+        assert!(e < 0.1, "{name}: {e}");
+        let (n, e, m) = check_board(b, &cam, &whole(), &look, 30 + k as u64);
+        eprintln!("{name}, underwater look: {n}/20 corners, {m}/15 markers, max error {e:.4} px");
+        assert!(n >= 16, "{name}: {n}");
+        assert!(e < 0.15, "{name}: {e}");
+        // The board's markers are not read as Turbid's own: no marker decodes.
+        let img = render_pattern(&cam, &whole(), &pattern(b), &clear(), 40 + k as u64);
+        let other = CharucoBoard {
+            dictionary: Dictionary::TURBID_4X4,
+            ..b
+        };
+        let r = detect_charuco(&img, &other, &DetectOptions::default());
+        eprintln!("{name} read as turbid-4x4: {:?}", r.as_ref().map(|d| d.markers.len()));
+        assert!(r.is_err() || r.is_ok_and(|d| d.markers.len() <= 1), "{name}");
+    }
 }
 
 /// Views that each cut the board with the image border: each sees a different subset.

@@ -16,18 +16,25 @@
 //!   `CALIB_CB_ASYMMETRIC_GRID`, e.g. 4 × 11): row j holds `cols` centres at
 //!   ((2i + j mod 2) d, j d, 0) — the object points of OpenCV's calibration sample.
 //! - [`CharucoBoard`]: a checkerboard of `squares_x` × `squares_y` squares whose light squares
-//!   carry 4 × 4-bit coded markers (a black border of one cell, 6 × 6 cells in all) from
-//!   [`MARKERS_4X4`], so every corner is identified even in a partial view. As OpenCV's ChArUco:
-//!   the outer corner of square (0, 0) is the origin, that square is dark, the inner corners
-//!   are at ((i + 1) s, (j + 1) s, 0) with id i + j (squares_x − 1), and the light squares are
-//!   numbered row by row: the k-th carries marker id k, centred in the square, of side `marker_m`.
+//!   carry n × n-bit coded markers of a [`Dictionary`] (a black border of one cell, (n + 2)²
+//!   cells in all), so every corner is identified even in a partial view. The layout is OpenCV's
+//!   (`cv2.aruco.CharucoBoard`, OpenCV ≥ 4.6, not the legacy pattern): the outer corner of
+//!   square (0, 0) is the origin, that square is dark, the inner corners are at
+//!   ((i + 1) s, (j + 1) s, 0) with id i + j (squares_x − 1), and the light squares are numbered
+//!   row by row: the k-th carries marker id k, centred in the square, of side `marker_m`, its
+//!   bit rows running along board Y.
 //!
-//! # Dictionary
-//! [`MARKERS_4X4`]: 32 codes of 16 bits (bit r·4 + c is the cell in row r from the top, column c
-//! from the left, 1 = light), chosen greedily by `calib/tools/make_dictionary.py` so that any
-//! two codes, under every rotation, and any code and its own rotations differ in at least
-//! [`MARKER_MIN_HAMMING_DISTANCE`] = 5 bits: up to 2 wrong bits are corrected, and a marker's
-//! orientation is unique.
+//! # Dictionaries
+//! A code packs n × n bits: bit r·n + c is the cell in row r from the top, column c from the
+//! left, 1 = light. [`Dictionary::TURBID_4X4`] (`"turbid-4x4"`, the default) is
+//! [`MARKERS_4X4`]: 32 codes of 16 bits chosen greedily by `calib/tools/make_dictionary.py` so
+//! that any two codes, under every rotation, and any code and its own rotations differ in at
+//! least [`MARKER_MIN_HAMMING_DISTANCE`] = 5 bits: up to 2 wrong bits are corrected, and a
+//! marker's orientation is unique. OpenCV's predefined dictionaries (`"DICT_4X4_50"`,
+//! `"DICT_5X5_100"`, `"DICT_6X6_250"`, … the 4 × 4 to 7 × 7 ones, AprilTag 16h5, 25h9 and 36h11,
+//! and ARUCO_MIP_36h12) are read from OpenCV itself by `calib/tools/opencv_dictionaries.py`
+//! (the table in `target/opencv_dictionaries.rs`), so `cv2.aruco.CharucoDetector` detects a
+//! board drawn with them.
 //!
 //! # Raster
 //! [`Target::raster`] draws the pattern as a grey texture (1 = light, 0 = dark) over a rectangle
@@ -36,6 +43,9 @@
 
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
+
+mod opencv_dictionaries;
+use opencv_dictionaries::OPENCV_DICTIONARIES;
 
 /// A target whose parameters are impossible.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -54,15 +64,165 @@ pub const MARKER_MIN_HAMMING_DISTANCE: u32 = 5;
 
 /// A 4 × 4 code rotated by 90° clockwise (as the marker seen turned a quarter clockwise).
 pub fn rotate_code(code: u16) -> u16 {
-    let mut out = 0u16;
-    for r in 0..4 {
-        for c in 0..4 {
-            // new[r][c] = old[3 - c][r]
-            let bit = (code >> ((3 - c) * 4 + r)) & 1;
-            out |= bit << (r * 4 + c);
+    rotate_bits(code as u64, 4) as u16
+}
+
+/// An n × n code rotated by 90° clockwise (as the marker seen turned a quarter clockwise).
+pub fn rotate_bits(code: u64, n: usize) -> u64 {
+    let mut out = 0u64;
+    for r in 0..n {
+        for c in 0..n {
+            // new[r][c] = old[n - 1 - c][r]
+            let bit = (code >> ((n - 1 - c) * n + r)) & 1;
+            out |= bit << (r * n + c);
         }
     }
     out
+}
+
+/// The codes of one dictionary (see the module doc).
+#[derive(Debug)]
+struct DictionaryData {
+    /// The name scene files use (OpenCV's enum name for its dictionaries).
+    name: &'static str,
+    /// Marker side n, bits.
+    bits: usize,
+    /// Codes in the dictionary: the first `count` of `codes`.
+    count: usize,
+    codes: &'static [u64],
+    /// The least Hamming distance between codes under all rotations.
+    min_distance: u32,
+    /// The fewest light bits of a code.
+    min_light_bits: u32,
+}
+
+const fn widen<const N: usize>(codes: [u16; N]) -> [u64; N] {
+    let mut out = [0u64; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = codes[i] as u64;
+        i += 1;
+    }
+    out
+}
+
+static TURBID_4X4_CODES: [u64; 32] = widen(MARKERS_4X4);
+
+static TURBID_4X4: DictionaryData = DictionaryData {
+    name: "turbid-4x4",
+    bits: 4,
+    count: 32,
+    codes: &TURBID_4X4_CODES,
+    min_distance: MARKER_MIN_HAMMING_DISTANCE,
+    min_light_bits: 5,
+};
+
+/// A marker dictionary of [`CharucoBoard`]: Turbid's own ([`Dictionary::TURBID_4X4`], the
+/// default) or one of OpenCV's predefined ones, named as in scene files (`"turbid-4x4"`,
+/// `"DICT_5X5_100"`, …; see the module doc).
+#[derive(Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub struct Dictionary(u8);
+
+impl Dictionary {
+    /// Turbid's own 4 × 4 dictionary, [`MARKERS_4X4`].
+    pub const TURBID_4X4: Dictionary = Dictionary(0);
+
+    fn data(self) -> &'static DictionaryData {
+        match self.0 {
+            0 => &TURBID_4X4,
+            k => &OPENCV_DICTIONARIES[k as usize - 1],
+        }
+    }
+
+    /// Every dictionary, Turbid's first.
+    pub fn all() -> impl Iterator<Item = Dictionary> {
+        (0..=OPENCV_DICTIONARIES.len() as u8).map(Dictionary)
+    }
+
+    /// The dictionary of this name; the error lists the known names.
+    pub fn from_name(name: &str) -> Result<Self, TargetError> {
+        Self::all().find(|d| d.name() == name).ok_or_else(|| {
+            let known: Vec<&str> = Self::all().map(|d| d.name()).collect();
+            TargetError(format!(
+                "unknown marker dictionary `{name}`; known: {}",
+                known.join(", ")
+            ))
+        })
+    }
+
+    /// Its name (OpenCV's enum name for OpenCV's dictionaries).
+    pub fn name(self) -> &'static str {
+        self.data().name
+    }
+
+    /// Whether it is one of OpenCV's predefined dictionaries.
+    pub fn is_opencv(self) -> bool {
+        self.0 > 0
+    }
+
+    /// Marker side n in bits (the marker is n + 2 cells wide with its border).
+    pub fn marker_bits(self) -> usize {
+        self.data().bits
+    }
+
+    /// The codes, by marker id.
+    pub fn codes(self) -> &'static [u64] {
+        let d = self.data();
+        &d.codes[..d.count]
+    }
+
+    /// The least Hamming distance between any two codes under all rotations, and between a
+    /// code and its own rotations.
+    pub fn min_distance(self) -> u32 {
+        self.data().min_distance
+    }
+
+    /// Bits a decoder may correct and still identify a code and its rotation uniquely:
+    /// ⌊(d − 1) / 2⌋ for the least distance d.
+    pub fn correctable_bits(self) -> u32 {
+        self.min_distance().saturating_sub(1) / 2
+    }
+
+    /// The fewest light bits of a code.
+    pub fn min_light_bits(self) -> u32 {
+        self.data().min_light_bits
+    }
+}
+
+impl std::fmt::Debug for Dictionary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Dictionary({})", self.name())
+    }
+}
+
+impl std::fmt::Display for Dictionary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Dictionary {
+    type Err = TargetError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::from_name(s)
+    }
+}
+
+impl Serialize for Dictionary {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Dictionary {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::from_name(&name).map_err(|e| serde::de::Error::custom(e.0))
+    }
+}
+
+fn is_default_dictionary(d: &Dictionary) -> bool {
+    *d == Dictionary::default()
 }
 
 fn positive(name: &str, v: f64) -> Result<(), TargetError> {
@@ -75,6 +235,7 @@ fn positive(name: &str, v: f64) -> Result<(), TargetError> {
 
 /// A checkerboard of `cols` × `rows` inner corners and square side `square_m` metres.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Checkerboard {
     /// Inner corners along x (per row).
     pub cols: usize,
@@ -138,6 +299,7 @@ pub enum CircleLayout {
 
 /// A grid of dark discs on a light ground (see the module doc for the layouts).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CircleGrid {
     /// Circles per row.
     pub cols: usize,
@@ -245,7 +407,7 @@ impl CircleGrid {
 /// One marker of a [`CharucoBoard`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MarkerPlacement {
-    /// Marker id (index into [`MARKERS_4X4`]).
+    /// Marker id (index into the board's [`Dictionary::codes`]).
     pub id: usize,
     /// The square (column, row) that carries it.
     pub square: [usize; 2],
@@ -256,6 +418,7 @@ pub struct MarkerPlacement {
 
 /// A ChArUco-like self-identifying board (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CharucoBoard {
     /// Squares along x.
     pub squares_x: usize,
@@ -265,11 +428,26 @@ pub struct CharucoBoard {
     pub square_m: f64,
     /// Marker side (its black border included), metres.
     pub marker_m: f64,
+    /// The markers' dictionary (default [`Dictionary::TURBID_4X4`]; left out of serialised
+    /// boards when it is the default, so their files stay as they were).
+    #[serde(default, skip_serializing_if = "is_default_dictionary")]
+    pub dictionary: Dictionary,
 }
 
 impl CharucoBoard {
-    /// A board, validated: at least 3 × 3 squares, markers inside their squares, enough codes.
+    /// A board of [`Dictionary::TURBID_4X4`] markers, validated (see [`Self::with_dictionary`]).
     pub fn new(squares_x: usize, squares_y: usize, square_m: f64, marker_m: f64) -> Result<Self, TargetError> {
+        Self::with_dictionary(squares_x, squares_y, square_m, marker_m, Dictionary::default())
+    }
+
+    /// A board, validated: at least 3 × 3 squares, markers inside their squares, enough codes.
+    pub fn with_dictionary(
+        squares_x: usize,
+        squares_y: usize,
+        square_m: f64,
+        marker_m: f64,
+        dictionary: Dictionary,
+    ) -> Result<Self, TargetError> {
         if squares_x < 3 || squares_y < 3 {
             return Err(TargetError(format!(
                 "a coded board needs at least 3x3 squares, not {squares_x}x{squares_y}"
@@ -287,12 +465,13 @@ impl CharucoBoard {
             squares_y,
             square_m,
             marker_m,
+            dictionary,
         };
-        if b.marker_count() > MARKERS_4X4.len() {
+        if b.marker_count() > dictionary.codes().len() {
             return Err(TargetError(format!(
-                "{squares_x}x{squares_y} squares need {} markers; the dictionary has {}",
+                "{squares_x}x{squares_y} squares need {} markers; the dictionary {dictionary} has {}",
                 b.marker_count(),
-                MARKERS_4X4.len()
+                dictionary.codes().len()
             )));
         }
         Ok(b)
@@ -365,19 +544,21 @@ impl CharucoBoard {
         if self.is_dark_square(i, j) {
             return 0.0;
         }
-        // Cell (column, row) of the 6 × 6 marker grid.
-        let cell = self.marker_m / 6.0;
+        // Cell (column, row) of the (n + 2) × (n + 2) marker grid.
+        let n = self.dictionary.marker_bits();
+        let cells = (n + 2) as f64;
+        let cell = self.marker_m / cells;
         let u = (x - (i as f64 + 0.5) * s + 0.5 * self.marker_m) / cell;
         let v = (y - (j as f64 + 0.5) * s + 0.5 * self.marker_m) / cell;
-        if !(0.0..6.0).contains(&u) || !(0.0..6.0).contains(&v) {
+        if !(0.0..cells).contains(&u) || !(0.0..cells).contains(&v) {
             return 1.0;
         }
         let (cu, cv) = (u.floor() as usize, v.floor() as usize);
-        if cu == 0 || cv == 0 || cu == 5 || cv == 5 {
+        if cu == 0 || cv == 0 || cu == n + 1 || cv == n + 1 {
             return 0.0;
         }
         let id = (j * self.squares_x + i) / 2;
-        let bit = (MARKERS_4X4[id] >> ((cv - 1) * 4 + (cu - 1))) & 1;
+        let bit = (self.dictionary.codes()[id] >> ((cv - 1) * n + (cu - 1))) & 1;
         bit as f32
     }
 }
@@ -415,7 +596,10 @@ impl Target {
         match self {
             Target::Checkerboard(b) => Checkerboard::new(b.cols, b.rows, b.square_m).map(|_| ()),
             Target::CircleGrid(g) => CircleGrid::new(g.cols, g.rows, g.spacing_m, g.diameter_m, g.layout).map(|_| ()),
-            Target::Charuco(c) => CharucoBoard::new(c.squares_x, c.squares_y, c.square_m, c.marker_m).map(|_| ()),
+            Target::Charuco(c) => {
+                CharucoBoard::with_dictionary(c.squares_x, c.squares_y, c.square_m, c.marker_m, c.dictionary)
+                    .map(|_| ())
+            }
         }
     }
 
@@ -516,6 +700,124 @@ mod tests {
             assert_eq!(r, ca, "four quarter turns are the identity");
         }
         assert_eq!(least, MARKER_MIN_HAMMING_DISTANCE);
+    }
+
+    /// Each dictionary's stated least distance (under rotations) and fewest light bits,
+    /// recounted; OpenCV's `maxCorrectionBits` of the same dictionaries is ⌊(d − 1) / 2⌋ as
+    /// well (4X4_50: 1, 5X5_100: 3, 6X6_250: 5).
+    #[test]
+    fn every_dictionary_has_its_stated_distance_and_light_bits() {
+        for d in Dictionary::all() {
+            let n = d.marker_bits();
+            let rots: Vec<[u64; 4]> = d
+                .codes()
+                .iter()
+                .map(|&c| {
+                    let r1 = rotate_bits(c, n);
+                    let r2 = rotate_bits(r1, n);
+                    [c, r1, r2, rotate_bits(r2, n)]
+                })
+                .collect();
+            let mut least = u32::MAX;
+            for (a, ra) in rots.iter().enumerate() {
+                assert_eq!(rotate_bits(ra[3], n), ra[0], "{d}: four quarter turns are the identity");
+                for k in 1..4 {
+                    least = least.min((ra[0] ^ ra[k]).count_ones());
+                }
+                for rb in &rots[a + 1..] {
+                    for x in ra {
+                        least = least.min((x ^ rb[0]).count_ones());
+                    }
+                }
+            }
+            assert_eq!(least, d.min_distance(), "{d}");
+            let light = d.codes().iter().map(|c| c.count_ones()).min().unwrap();
+            assert_eq!(light, d.min_light_bits(), "{d}");
+            assert!(d.codes().iter().all(|c| c >> (n * n) == 0), "{d}: codes fit n x n bits");
+        }
+        let named = |s: &str| Dictionary::from_name(s).unwrap();
+        assert_eq!(named("DICT_4X4_50").correctable_bits(), 1);
+        assert_eq!(named("DICT_5X5_100").correctable_bits(), 3);
+        assert_eq!(named("DICT_6X6_250").correctable_bits(), 5);
+        assert_eq!(Dictionary::default().correctable_bits(), 2);
+        // OpenCV's DICT_4X4_50 marker 0, as cv2.aruco.generateImageMarker draws it (rows from the top).
+        let rows = [[1, 0, 1, 1], [0, 1, 0, 1], [0, 0, 1, 1], [0, 0, 1, 0]];
+        let want: u64 = (0..16).map(|k| (rows[k / 4][k % 4] as u64) << k).sum();
+        assert_eq!(named("DICT_4X4_50").codes()[0], want);
+    }
+
+    #[test]
+    fn dictionaries_are_read_by_name_and_an_unknown_name_lists_the_known_ones() {
+        let b: Target = toml::from_str(
+            "type = \"charuco\"\nsquares_x = 5\nsquares_y = 7\nsquare_m = 0.04\nmarker_m = 0.03\ndictionary = \"DICT_5X5_100\"",
+        )
+        .unwrap();
+        let Target::Charuco(c) = b else {
+            panic!("a charuco board")
+        };
+        assert_eq!(c.dictionary.name(), "DICT_5X5_100");
+        assert_eq!(c.dictionary.marker_bits(), 5);
+        assert_eq!(c.dictionary.codes().len(), 100);
+        // The default is Turbid's dictionary, and it is left out when serialised.
+        let plain: Target =
+            toml::from_str("type = \"charuco\"\nsquares_x = 5\nsquares_y = 7\nsquare_m = 0.04\nmarker_m = 0.03")
+                .unwrap();
+        let Target::Charuco(p) = plain else {
+            panic!("a charuco board")
+        };
+        assert_eq!(p.dictionary, Dictionary::TURBID_4X4);
+        assert!(!serde_json::to_string(&plain).unwrap().contains("dictionary"));
+        assert!(
+            serde_json::to_string(&b)
+                .unwrap()
+                .contains("\"dictionary\":\"DICT_5X5_100\"")
+        );
+        let e = toml::from_str::<Target>(
+            "type = \"charuco\"\nsquares_x = 5\nsquares_y = 7\nsquare_m = 0.04\nmarker_m = 0.03\ndictionary = \"DICT_9X9\"",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("DICT_9X9") && e.contains("turbid-4x4") && e.contains("DICT_6X6_250"),
+            "{e}"
+        );
+        let e = toml::from_str::<Target>(
+            "type = \"charuco\"\nsquares_x = 5\nsquares_y = 7\nsquare_m = 0.04\nmarker_m = 0.03\ndictonary = \"DICT_4X4_50\"",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("dictonary"), "{e}");
+        assert!("DICT_4X4_50".parse::<Dictionary>().is_ok());
+        // 8 x 8 squares need 32 markers: more than DICT_APRILTAG_16h5's 30.
+        let tag = Dictionary::from_name("DICT_APRILTAG_16h5").unwrap();
+        assert!(CharucoBoard::with_dictionary(8, 8, 0.04, 0.03, tag).is_err());
+        assert!(CharucoBoard::with_dictionary(7, 8, 0.04, 0.03, tag).is_ok());
+    }
+
+    #[test]
+    fn opencv_markers_are_drawn_with_their_n_by_n_bits() {
+        for name in ["DICT_4X4_50", "DICT_5X5_100", "DICT_6X6_250", "DICT_7X7_50"] {
+            let d = Dictionary::from_name(name).unwrap();
+            let n = d.marker_bits();
+            let b = CharucoBoard::with_dictionary(5, 4, 0.04, 0.03, d).unwrap();
+            for m in b.markers() {
+                let cell = b.marker_m / (n + 2) as f64;
+                let mut code = 0u64;
+                for cv in 0..n + 2 {
+                    for cu in 0..n + 2 {
+                        let p =
+                            m.corners[0].truncate() + DVec2::new((cu as f64 + 0.5) * cell, (cv as f64 + 0.5) * cell);
+                        let v = b.reflectance_at(p.x, p.y);
+                        if cu == 0 || cv == 0 || cu == n + 1 || cv == n + 1 {
+                            assert_eq!(v, 0.0, "{name}: the border is black");
+                        } else if v > 0.5 {
+                            code |= 1 << ((cv - 1) * n + cu - 1);
+                        }
+                    }
+                }
+                assert_eq!(code, d.codes()[m.id], "{name} marker {}", m.id);
+            }
+        }
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //!
 //! INPUT is one correspondences file (JSON, format in `turbid_calib::correspondences`) or
 //! images of a target (`--target checkerboard|circles|asymmetric-circles|charuco --board COLSxROWS
-//! --square METRES`, with `--diameter` for circle grids and `--marker` for charuco; detection
+//! --square METRES`, with `--diameter` for circle grids and `--marker` (and `--dictionary`, default
+//! `turbid-4x4`, or one of OpenCV's such as `DICT_5X5_100`) for charuco; detection
 //! reports each view that failed and why, and calibration uses the rest; a charuco view may
 //! hold any subset of the corners). The calibration goes to `--out`
 //! (OpenCV `FileStorage` YAML if it ends in .yaml/.yml, JSON otherwise; Hall's matrix and the
@@ -17,7 +18,7 @@ use turbid_calib::charuco::detect_charuco;
 use turbid_calib::circles::detect_circle_grid;
 use turbid_calib::correspondences::CorrespondenceFile;
 use turbid_calib::detect::{DetectOptions, detect_checkerboard};
-use turbid_calib::target::{CharucoBoard, Checkerboard, CircleGrid, CircleLayout};
+use turbid_calib::target::{CharucoBoard, Checkerboard, CircleGrid, CircleLayout, Dictionary};
 use turbid_calib::{Calibration, Model, View, faugeras, fisheye, hall, refractive, zhang};
 use turbid_core::Image;
 use turbid_core::camera::{Camera, Housing, export};
@@ -73,6 +74,10 @@ pub struct CalibrateArgs {
     /// Marker side in metres (charuco).
     #[arg(long)]
     pub marker: Option<f64>,
+    /// Marker dictionary (charuco): turbid-4x4 (the default) or one of OpenCV's predefined
+    /// dictionaries by name, e.g. DICT_4X4_50, DICT_5X5_100, DICT_6X6_250.
+    #[arg(long, default_value = "turbid-4x4")]
+    pub dictionary: Dictionary,
     /// Circle diameter in metres (circle grids).
     #[arg(long)]
     pub diameter: Option<f64>,
@@ -117,7 +122,7 @@ impl Detector {
                 let Some(m) = args.marker else {
                     bail!("a charuco board needs --marker METRES");
                 };
-                Detector::Charuco(CharucoBoard::new(cols, rows, square, m)?)
+                Detector::Charuco(CharucoBoard::with_dictionary(cols, rows, square, m, args.dictionary)?)
             }
         })
     }

@@ -266,6 +266,11 @@ pub struct TargetSection {
     /// Marker side of the `charuco` pattern, metres (default 0.7 `square_m`).
     #[serde(default)]
     pub marker_m: Option<f64>,
+    /// Marker dictionary of the `charuco` pattern: `"turbid-4x4"` (the default) or one of
+    /// OpenCV's (`"DICT_4X4_50"`, `"DICT_5X5_100"`, `"DICT_6X6_250"`, …; turbid-core's
+    /// `target::Dictionary`).
+    #[serde(default)]
+    pub dictionary: Option<turbid_core::target::Dictionary>,
     /// Circle diameter of the circle patterns, metres (default 0.5 `square_m` symmetric,
     /// 0.35 `square_m` asymmetric).
     #[serde(default)]
@@ -303,6 +308,7 @@ impl TargetSection {
                 squares_y: n,
                 square_m: s,
                 marker_m: self.marker_m.unwrap_or(0.7 * s),
+                dictionary: self.dictionary.unwrap_or_default(),
             })),
             TargetPattern::Circles => Some(Target::CircleGrid(CircleGrid {
                 cols: n.saturating_sub(1),
@@ -733,6 +739,9 @@ impl DatasetPlan {
             }
             if t.center.iter().chain(&t.rotate_deg).any(|x| !x.is_finite()) {
                 return Err(err("target", "center and rotate_deg must be finite".into()));
+            }
+            if t.dictionary.is_some() && t.pattern != TargetPattern::Charuco {
+                return Err(err("target.dictionary", "only the charuco pattern has markers".into()));
             }
             if let Some(target) = t.target() {
                 target.validate().map_err(|e| err("target.pattern", e.to_string()))?;
