@@ -216,3 +216,30 @@ fn opencvs_charuco_detector_finds_turbids_truth_corners() {
         );
     }
 }
+
+#[test]
+fn a_bad_dictionary_is_an_error_naming_the_file_and_the_key() {
+    use turbid_render::dataset::DatasetPlan;
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/datasets/calib-charuco-opencv.toml"
+    ));
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(DatasetPlan::from_text(&text, path).is_ok());
+    let e = DatasetPlan::from_text(&text.replace("DICT_5X5_100", "DICT_5X5_99"), path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("calib-charuco-opencv.toml") && e.contains("dictionary") && e.contains("DICT_5X5_100"),
+        "{e}"
+    );
+    let e = DatasetPlan::from_text(&text.replace("pattern = \"charuco\"", "pattern = \"circles\""), path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("target.dictionary"), "{e}");
+    // More markers than the dictionary holds: 16 x 16 squares need 128 of DICT_5X5_100's 100.
+    let e = DatasetPlan::from_text(&text.replace("squares = 6", "squares = 16"), path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("DICT_5X5_100 has 100"), "{e}");
+}
