@@ -91,10 +91,9 @@ fn boards_of_opencv_dictionaries_are_decoded_with_their_bit_count() {
         blur_sigma: 0.7,
         noise: 0.01,
     };
-    // A 640 × 480 view: 8 × 8 cells of a 6 × 6-bit marker need ≥ 3 px each.
-    let cam = Camera::pinhole_from_fov(640, 480, 60f64.to_radians())
-        .unwrap()
-        .with_lens(Lens::BrownConrady(BrownConrady::new(-0.08, 0.01, 0.0, 0.0, 0.0)));
+    // A 640 × 480 view: 8 × 8 cells of a 6 × 6-bit marker need ≥ 3 px each. Pinhole, so that
+    // the renders are quick (the lens is exercised by the tests above).
+    let cam = Camera::pinhole_from_fov(640, 480, 60f64.to_radians()).unwrap();
     for (k, name) in ["DICT_4X4_50", "DICT_5X5_100", "DICT_6X6_250", "DICT_APRILTAG_36h11"]
         .iter()
         .enumerate()
