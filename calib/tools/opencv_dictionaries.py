@@ -11,9 +11,9 @@ of its codes are rotations of each other (distance 0), so a marker's orientation
 also records the least Hamming distance between its codes under all rotations (and between a
 code and its own rotations), and the fewest white bits of a code; the Rust tests recount both.
 
-Run once in a throwaway venv (never commit it):
-    python3 -m venv /tmp/cvenv && /tmp/cvenv/bin/pip install opencv-python-headless
-    /tmp/cvenv/bin/python calib/tools/opencv_dictionaries.py core/src/target/opencv_dictionaries.rs
+Run once in a throwaway virtualenv VENV outside the repository (never commit it):
+    python3 -m venv VENV && VENV/bin/pip install opencv-python-headless
+    VENV/bin/python calib/tools/opencv_dictionaries.py core/src/target/opencv_dictionaries.rs
 """
 import sys
 
