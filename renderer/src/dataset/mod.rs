@@ -20,6 +20,7 @@
 //! - [`plan`]: the shard list and a core-hour estimate from a short calibration render.
 
 pub mod chart;
+mod distribution;
 pub mod frame;
 pub mod generate;
 pub mod manifest;
