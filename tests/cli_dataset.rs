@@ -172,3 +172,51 @@ fn a_bad_spec_fails_before_anything_is_written() {
     assert!(!r.status.success());
     assert!(String::from_utf8_lossy(&r.stderr).contains("1 <= K <= N"));
 }
+
+/// A dataset along a camera trajectory comes with its true poses as a COLMAP model
+/// (`colmap/images.txt` beside `cameras.txt`), each image's centre the trajectory's position;
+/// a dataset without a trajectory gets none.
+#[test]
+fn a_trajectory_dataset_writes_its_colmap_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("base.toml"), common::tiny_scene([8, 6], 1, 2, 4)).unwrap();
+    let spec = r#"
+[dataset]
+scene = "base.toml"
+count = 3
+seed = 1
+
+[camera.trajectory]
+start = [-0.3, 0.0, 1.5]
+end = [0.3, 0.0, 1.5]
+look_direction = [0.0, 0.0, -1.0]
+up = [0.0, 1.0, 0.0]
+"#;
+    std::fs::write(dir.path().join("seq.toml"), spec).unwrap();
+    std::fs::write(dir.path().join("still.toml"), common::tiny_spec(1, 7, false)).unwrap();
+    for (name, expect_colmap) in [("seq", true), ("still", false)] {
+        let out = dir.path().join(name);
+        let run = turbid()
+            .args(["dataset", &format!("{name}.toml"), "--out"])
+            .arg(&out)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert_eq!(out.join("colmap/images.txt").is_file(), expect_colmap, "{name}");
+    }
+    let images = std::fs::read_to_string(dir.path().join("seq/colmap/images.txt")).unwrap();
+    let poses: Vec<&str> = images.lines().filter(|l| !l.starts_with('#')).step_by(2).collect();
+    assert_eq!(poses.len(), 3, "{images}");
+    for (k, line) in poses.iter().enumerate() {
+        // IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME, world-to-camera: centre C = −Rᵀ t.
+        let v: Vec<f64> = line.split(' ').skip(1).take(7).map(|x| x.parse().unwrap()).collect();
+        let q = glam::DQuat::from_xyzw(v[1], v[2], v[3], v[0]);
+        let centre = -(q.inverse() * glam::DVec3::new(v[4], v[5], v[6]));
+        let x = -0.3 + 0.6 * k as f64 / 2.0;
+        assert!(
+            (centre - glam::DVec3::new(x, 0.0, 1.5)).length() < 1e-6,
+            "frame {k}: {centre}"
+        );
+    }
+}

@@ -185,7 +185,21 @@ fn render(args: &DatasetArgs) -> anyhow::Result<()> {
     if paired {
         print_paired(&turbid_eval::runner::paired::export(out, out)?);
     }
+    if shard.is_none() {
+        print_colmap(turbid_eval::runner::colmap::export_if_trajectory(out)?.as_ref());
+    }
     Ok(())
+}
+
+fn print_colmap(s: Option<&turbid_eval::runner::colmap::ColmapSummary>) {
+    if let Some(s) = s {
+        println!(
+            "COLMAP model in {}: {} images, {} cameras",
+            s.dir.display(),
+            s.images,
+            s.cameras
+        );
+    }
 }
 
 fn print_paired(s: &turbid_eval::runner::paired::PairedSummary) {
@@ -201,13 +215,7 @@ fn print_paired(s: &turbid_eval::runner::paired::PairedSummary) {
 fn export(args: &ExportArgs) -> anyhow::Result<()> {
     let out = args.out.as_ref().unwrap_or(&args.dir);
     if args.layout == "colmap" {
-        let s = turbid_eval::runner::colmap::export(&args.dir, out)?;
-        println!(
-            "COLMAP model in {}: {} images, {} cameras",
-            s.dir.display(),
-            s.images,
-            s.cameras
-        );
+        print_colmap(Some(&turbid_eval::runner::colmap::export(&args.dir, out)?));
     } else {
         print_paired(&turbid_eval::runner::paired::export(&args.dir, out)?);
     }
@@ -330,5 +338,7 @@ fn merge_run(args: &MergeArgs) -> anyhow::Result<()> {
         r.copied,
         r.manifest.display()
     );
+    let dir = r.manifest.parent().unwrap_or(std::path::Path::new("."));
+    print_colmap(turbid_eval::runner::colmap::export_if_trajectory(dir)?.as_ref());
     Ok(())
 }

@@ -42,6 +42,19 @@ fn pose_of(sidecar: &serde_json::Value, path: &Path) -> Result<Pose, RunError> {
     })
 }
 
+/// Writes `dataset/colmap/` when the dataset's spec moves the camera along a trajectory
+/// (`[camera.trajectory]`), so a sequence comes with its poses as COLMAP reads them; `None` for
+/// other datasets.
+pub fn export_if_trajectory(dataset: &Path) -> Result<Option<ColmapSummary>, RunError> {
+    let p = existing(dataset)?;
+    let spec: toml::Value = toml::from_str(&p.manifest.spec)
+        .map_err(|e| RunError::Dataset(format!("{}: the manifest's spec: {e}", dataset.display())))?;
+    if spec.get("camera").and_then(|c| c.get("trajectory")).is_none() {
+        return Ok(None);
+    }
+    export(dataset, dataset).map(Some)
+}
+
 /// Writes `out/colmap/` for the dataset in `dataset`.
 pub fn export(dataset: &Path, out: &Path) -> Result<ColmapSummary, RunError> {
     let p = existing(dataset)?;
