@@ -114,3 +114,26 @@ fn a_tiny_sequence_writes_frames_truths_and_registration() {
         assert!((mapped - u2).length() < 1e-6, "{mapped} vs {u2}");
     }
 }
+
+/// A sequence of no frames, or at a rate that is not a positive number, is an error naming the
+/// option, before anything is rendered.
+#[test]
+fn bad_sequence_options_are_errors() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene_path = dir.path().join("tiny.toml");
+    std::fs::write(&scene_path, TINY).expect("write scene");
+    let desc = load_description(&scene_path).expect("desc");
+    let options = RenderOptions::from_section(&desc.render, Some(1), false);
+    for (frames, fps, option) in [(0, 10.0, "--frames"), (2, -1.0, "--fps"), (2, f64::NAN, "--fps")] {
+        let scene = build_scene(&desc, &scene_path).expect("scene");
+        let sequence = SequenceOptions {
+            frames,
+            fps,
+            out: dir.path().join("o"),
+            name: "tiny".into(),
+        };
+        let e = render_sequence(&desc, &scene_path, scene, &options, &sequence, |_, _| {}).expect_err(option);
+        assert!(e.to_string().contains(option), "{e}");
+        assert!(!dir.path().join("o").exists(), "nothing is written");
+    }
+}
