@@ -54,6 +54,7 @@ fn frame(name: &str, index: u64, spp: u32, turbid: Option<(f32, f32)>) -> Render
             max_depth: if turbid.is_some() { 3 } else { 1 },
             rr_depth: 8,
             equiangular: turbid.is_some(),
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

@@ -203,6 +203,43 @@ pub struct RenderSection {
     /// Render until the relative noise of I and of the clean layer (estimated from the two
     /// halves of the samples) is at most this; `spp` is then the cap. Absent: exactly `spp`.
     pub target_noise: Option<f32>,
+    /// How light that scattered more than once is estimated: `"paths"` (path tracing, unbiased,
+    /// the default) or `"photons"` (photon maps of the lamps' light, biased by the blur of
+    /// `photon_radius`; for scenes lit by point and spot lights; [`crate::integrator::photon`]).
+    pub estimator: EstimatorKind,
+    /// With `estimator = "photons"`: photons traced per batch of 8 samples per pixel.
+    pub photons: u32,
+    /// With `estimator = "photons"`: the kernel radius, metres.
+    pub photon_radius: f32,
+}
+
+/// `render.estimator`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// Path tracing.
+    #[default]
+    Paths,
+    /// Photon maps of the lamps' light.
+    Photons,
+}
+
+/// Default `render.photons`.
+pub const DEFAULT_PHOTONS: u32 = 400_000;
+/// Default `render.photon_radius`, metres.
+pub const DEFAULT_PHOTON_RADIUS: f32 = 0.1;
+
+impl RenderSection {
+    /// The estimator these settings ask for.
+    pub fn estimator(&self) -> crate::integrator::Estimator {
+        match self.estimator {
+            EstimatorKind::Paths => crate::integrator::Estimator::Paths,
+            EstimatorKind::Photons => crate::integrator::Estimator::Photons {
+                photons: self.photons,
+                radius: self.photon_radius,
+            },
+        }
+    }
 }
 
 impl Default for RenderSection {
@@ -217,6 +254,9 @@ impl Default for RenderSection {
             equiangular: integrator.equiangular,
             exposure: 1.0,
             target_noise: None,
+            estimator: EstimatorKind::Paths,
+            photons: DEFAULT_PHOTONS,
+            photon_radius: DEFAULT_PHOTON_RADIUS,
         }
     }
 }

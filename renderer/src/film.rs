@@ -102,6 +102,19 @@ impl SpectralResponse {
         ]
     }
 
+    /// The response per nm at `lambda`: [`Self::estimate`] is the Monte Carlo estimate of
+    /// ∫ at(λ) L(λ) dλ.
+    pub fn at(&self, lambda: f32) -> Vec3 {
+        match self {
+            SpectralResponse::Cie1931 => crate::cie::xyz_bar(lambda) / crate::cie::y_integral(),
+            SpectralResponse::Camera(table) => {
+                let x = (lambda - LAMBDA_MIN).clamp(0.0, (table.len() - 1) as f32);
+                let k = (x as usize).min(table.len() - 2);
+                table[k].lerp(table[k + 1], x - k as f32)
+            }
+        }
+    }
+
     /// The accumulated estimate → the image's channels.
     #[inline]
     pub fn to_rgb(&self, v: Vec3) -> Vec3 {
@@ -121,6 +134,11 @@ pub struct PixelAccumulator {
     transmittance: Vec3,
     white: Vec3,
     samples: u32,
+    /// Sums of the photon estimates ([`crate::integrator::photon`]) and how many were added.
+    photon_direct: Vec3,
+    photon_backscatter: Vec3,
+    photon_clean: Vec3,
+    gathers: u32,
     centre: Option<FirstHit>,
     centre_missed: bool,
 }
@@ -156,6 +174,12 @@ impl PixelAccumulator {
         self.transmittance += est(s.transmittance);
         self.white += Vec3::new(wx.element_sum(), wy.element_sum(), wz.element_sum());
         self.samples += 1;
+        if let Some(p) = &s.photons {
+            self.photon_direct += p.direct;
+            self.photon_backscatter += p.backscatter;
+            self.photon_clean += p.clean;
+            self.gathers += 1;
+        }
     }
 
     /// How many samples were added.
@@ -172,6 +196,10 @@ impl PixelAccumulator {
             transmittance: self.transmittance + other.transmittance,
             white: self.white + other.white,
             samples: self.samples + other.samples,
+            photon_direct: self.photon_direct + other.photon_direct,
+            photon_backscatter: self.photon_backscatter + other.photon_backscatter,
+            photon_clean: self.photon_clean + other.photon_clean,
+            gathers: self.gathers + other.gathers,
             ..*self
         }
     }
@@ -186,7 +214,13 @@ impl PixelAccumulator {
     pub fn finish(&self, response: &SpectralResponse) -> PixelValue {
         let n = self.samples.max(1) as f32;
         let rgb = |v: Vec3| response.to_rgb(v / n);
-        let (d, b, j) = (rgb(self.direct), rgb(self.backscatter), rgb(self.clean));
+        // The photon estimates are the mean over the samples that gathered one.
+        let g = n / self.gathers.max(1) as f32;
+        let (d, b, j) = (
+            rgb(self.direct + self.photon_direct * g),
+            rgb(self.backscatter + self.photon_backscatter * g),
+            rgb(self.clean + self.photon_clean * g),
+        );
         let t_eq = rgb(self.transmittance) / rgb(self.white);
         // D/J per channel where J carries signal in that channel; where it does not (J = 0, or a
         // channel of an out-of-gamut colour near zero) the equal-energy transmittance.

@@ -12,7 +12,9 @@ use turbid_core::camera::{Housing, Pose};
 
 use crate::RenderError;
 use crate::film::{PixelAccumulator, PixelValue, SpectralResponse, frame_image};
-use crate::integrator::{Integrator, IntegratorSettings};
+use crate::integrator::photon::BATCH_SAMPLES;
+use crate::integrator::photon::splat::PixelRays;
+use crate::integrator::{Estimator, Integrator, IntegratorSettings, PhotonMap};
 use crate::rng::Sampler;
 use crate::scene::Scene;
 use crate::spectrum::SampledWavelengths;
@@ -51,6 +53,7 @@ impl RenderOptions {
                 max_depth: r.max_depth,
                 rr_depth: r.rr_depth,
                 equiangular: r.equiangular,
+                estimator: r.estimator(),
             },
             progress,
             target_noise: r.target_noise,
@@ -67,6 +70,7 @@ impl RenderOptions {
                 max_depth: 6,
                 rr_depth: 3,
                 equiangular: true,
+                estimator: Estimator::Paths,
             },
             progress: false,
             target_noise: None,
@@ -100,6 +104,9 @@ pub struct RenderStats {
     /// samples ([`estimate_noise`]); absent below 2 spp.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<FrameNoise>,
+    /// Photons traced ([`crate::integrator::photon`]; 0 for the path tracer).
+    #[serde(default)]
+    pub photons: u64,
 }
 
 /// A frame's relative noise: ρ = sqrt(mean_p (Y_a − Y_b)² / 2) / mean_p Y of the luminance of two
@@ -173,13 +180,13 @@ pub fn render_with(
         builder = builder.num_threads(n.max(1));
     }
     let pool = builder.build()?;
-    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let (w, h_px) = (scene.camera.width as usize, scene.camera.height as usize);
     let response = match &scene.sensor {
         Some(sensor) => SpectralResponse::from_sensitivity(&sensor.sensitivity).map_err(RenderError::Sensor)?,
         None => SpectralResponse::Cie1931,
     };
     let bar = if options.progress {
-        let b = ProgressBar::with_draw_target(Some(h as u64), ProgressDrawTarget::stderr());
+        let b = ProgressBar::with_draw_target(Some(h_px as u64), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template(
                 "{spinner} rendering [{bar:40}] {pos}/{len} rows, {elapsed} elapsed, ETA {eta}",
@@ -195,27 +202,68 @@ pub fn render_with(
     // Per pixel, the accumulators of the two independent halves of its samples (even and odd
     // sample numbers), kept across passes: the image at N spp is the same however many passes
     // rendered it.
-    let mut halves = vec![[PixelAccumulator::default(); 2]; w * h];
+    let mut halves = vec![[PixelAccumulator::default(); 2]; w * h_px];
     let mut rays = 0;
     let mut done = 0u32;
     let mut noise = None;
+    let mut photons_traced = 0u64;
     for pass_end in pass_ends(options) {
         bar.set_position(0);
-        let pass_rays: u64 = pool.install(|| {
-            halves
-                .par_chunks_mut(w.max(1))
-                .enumerate()
-                .map(|(y, row)| {
-                    let rays = Cell::new(0u64);
-                    for (x, acc) in row.iter_mut().enumerate() {
-                        render_pixel(scene, integrator, &response, options, x, y, done..pass_end, acc, &rays);
-                    }
-                    bar.inc(1);
-                    rays.get()
-                })
-                .sum()
-        });
-        rays += pass_rays;
+        // With photons, each batch of samples traces its own two maps first (module doc of
+        // `integrator::photon`); the path tracer renders the pass at once.
+        let mut start = done;
+        while start < pass_end {
+            let (end, maps) = match integrator.settings().estimator {
+                Estimator::Photons { photons, radius } => {
+                    let batch = start / BATCH_SAMPLES;
+                    let end = ((batch + 1) * BATCH_SAMPLES).min(pass_end);
+                    let half = photons.div_ceil(2);
+                    let t0 = Instant::now();
+                    let maps = pool.install(|| {
+                        [0u64, 1].map(|h| {
+                            let seed = photon_seed(options.seed, batch, h);
+                            let map =
+                                PhotonMap::build(scene, &response, integrator.settings().max_depth, half, radius, seed);
+                            // The rays of the sample of this half that gathers.
+                            let s = batch * BATCH_SAMPLES + h as u32;
+                            let rays = (0..w * h_px)
+                                .into_par_iter()
+                                .map(|i| sample_ray(scene, integrator, options, i % w, i / w, s).2)
+                                .collect();
+                            let b = map.splat_backscatter(scene, &PixelRays::new(scene, rays));
+                            (map, b)
+                        })
+                    });
+                    photons_traced += 2 * half as u64;
+                    log::debug!("batch {batch}: photon maps in {:.2} s", t0.elapsed().as_secs_f64());
+                    (end, Some(maps))
+                }
+                Estimator::Paths => (pass_end, None),
+            };
+            let pass_rays: u64 = pool.install(|| {
+                halves
+                    .par_chunks_mut(w.max(1))
+                    .enumerate()
+                    .map(|(y, row)| {
+                        let rays = Cell::new(0u64);
+                        for (x, acc) in row.iter_mut().enumerate() {
+                            let pixel = PixelJob {
+                                x,
+                                y,
+                                samples: start..end,
+                            };
+                            render_pixel(scene, integrator, &response, options, pixel, maps.as_ref(), acc, &rays);
+                        }
+                        if end == pass_end {
+                            bar.inc(1);
+                        }
+                        rays.get()
+                    })
+                    .sum()
+            });
+            rays += pass_rays;
+            start = end;
+        }
         done = pass_end;
         noise = estimate_noise(&halves, &response);
         if let (Some(target), Some(n)) = (options.target_noise, noise)
@@ -228,15 +276,16 @@ pub fn render_with(
     let seconds = start.elapsed().as_secs_f64();
     let pixels: Vec<PixelValue> = halves.iter().map(|[a, b]| a.merged(b).finish(&response)).collect();
     let stats = RenderStats {
-        paths: (w * h) as u64 * done as u64,
+        paths: (w * h_px) as u64 * done as u64,
         rays,
         seconds,
         threads,
         spp: done,
         noise,
+        photons: photons_traced,
     };
     Ok(RenderedFrame {
-        image: frame_image(w, h, &pixels),
+        image: frame_image(w, h_px, &pixels),
         stats,
     })
 }
@@ -276,16 +325,70 @@ fn world_ray(scene: &Scene, pose: &Pose, pixel: DVec2, lambda: f32) -> Option<(V
     Some((o.as_vec3(), d.as_vec3()))
 }
 
+/// Sample `s` of pixel (x, y): its random stream (after the camera's numbers), its wavelengths
+/// and its camera ray (world frame; `None` where the optics have none).
+fn sample_ray(
+    scene: &Scene,
+    integrator: &Integrator,
+    options: &RenderOptions,
+    x: usize,
+    y: usize,
+    s: u32,
+) -> (Sampler, SampledWavelengths, Option<(Vec3, Vec3)>) {
+    let pixel_index = (y * scene.camera.width as usize + x) as u64;
+    let (mut sampler, mut wl) = if integrator.plain_sampling() {
+        let mut sampler = Sampler::new(options.seed, pixel_index, s as u64);
+        let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
+        (sampler, wl)
+    } else {
+        let mut sampler = Sampler::pixel_sample(options.seed, pixel_index, s as u64);
+        let wl = SampledWavelengths::sample_visible(sampler.next_f32());
+        (sampler, wl)
+    };
+    // A dispersive port refracts each wavelength differently: only the hero wavelength keeps its ray.
+    if housing_is_dispersive(&scene.camera.housing) {
+        wl.terminate_secondary();
+    }
+    let jitter = sampler.next_2d();
+    let pixel = DVec2::new(x as f64 + jitter.x as f64, y as f64 + jitter.y as f64);
+    // The time of this path within its row's exposure: rolling shutter and motion blur.
+    let exposure = scene.camera.shutter.row_exposure_interval(y as u32);
+    let pose = scene.trajectory.pose_at(exposure.at(sampler.next_f32() as f64));
+    let ray = world_ray(scene, &pose, pixel, wl.lambda.x);
+    (sampler, wl, ray)
+}
+
+/// The random stream of photon map `half` (0 or 1) of sample batch `batch`.
+fn photon_seed(seed: u64, batch: u32, half: u64) -> u64 {
+    seed ^ 0x5851_f42d_4c95_7f2d_u64.wrapping_mul(2 * batch as u64 + half + 1)
+}
+
+/// Of every batch of samples, the first this many (one of each half) gather photons: the photon
+/// estimate varies little with the sample's position in the pixel, so more gathers cost time
+/// without lowering the noise much.
+const GATHER_SAMPLES: u32 = 2;
+
+/// One half's photon map of a batch, and the B it splatted per pixel.
+type HalfMap = (PhotonMap, Vec<Vec3>);
+
+/// A pixel and the range of its samples to render.
+struct PixelJob {
+    x: usize,
+    y: usize,
+    samples: std::ops::Range<u32>,
+}
+
 /// Adds samples `samples` of pixel (x, y) to its two half accumulators (even and odd sample
-/// numbers); the pixel-centre attributes are set with the first sample.
+/// numbers); the pixel-centre attributes are set with the first sample. With photon maps (one per
+/// half) the first [`GATHER_SAMPLES`] of each batch gather from them.
+#[allow(clippy::too_many_arguments)]
 fn render_pixel(
     scene: &Scene,
     integrator: &Integrator,
     response: &SpectralResponse,
     options: &RenderOptions,
-    x: usize,
-    y: usize,
-    samples: std::ops::Range<u32>,
+    PixelJob { x, y, samples }: PixelJob,
+    maps: Option<&[HalfMap; 2]>,
     halves: &mut [PixelAccumulator; 2],
     rays: &Cell<u64>,
 ) {
@@ -307,31 +410,23 @@ fn render_pixel(
             halves[1].set_centre(first);
         }
     }
-    // A dispersive port refracts each wavelength differently: only the hero wavelength keeps its ray.
-    let dispersive = housing_is_dispersive(&scene.camera.housing);
     for s in samples {
         let acc = &mut halves[(s % 2) as usize];
-        let (mut sampler, mut wl) = if integrator.plain_sampling() {
-            let mut sampler = Sampler::new(options.seed, pixel_index, s as u64);
-            let wl = SampledWavelengths::sample_uniform(sampler.next_f32());
-            (sampler, wl)
-        } else {
-            let mut sampler = Sampler::pixel_sample(options.seed, pixel_index, s as u64);
-            let wl = SampledWavelengths::sample_visible(sampler.next_f32());
-            (sampler, wl)
+        let (mut sampler, wl, ray) = sample_ray(scene, integrator, options, x, y, s);
+        let gather = maps
+            .filter(|_| s % BATCH_SAMPLES < GATHER_SAMPLES)
+            .map(|m| &m[(s % 2) as usize]);
+        let splatted = gather.map(|(_, b)| b.get(pixel_index as usize).copied().unwrap_or_default());
+        let mut sample = match ray {
+            Some((o, d)) => integrator.camera_sample_gathering(o, d, wl, &mut sampler, rays, gather.map(|(m, _)| m)),
+            None => crate::integrator::CameraSample {
+                photons: gather.map(|_| Default::default()),
+                ..Default::default()
+            },
         };
-        if dispersive {
-            wl.terminate_secondary();
+        if let (Some(p), Some(b)) = (&mut sample.photons, splatted) {
+            p.backscatter = b;
         }
-        let jitter = sampler.next_2d();
-        let pixel = DVec2::new(x as f64 + jitter.x as f64, y as f64 + jitter.y as f64);
-        // The time of this path within its row's exposure: rolling shutter and motion blur.
-        let pose = scene.trajectory.pose_at(exposure.at(sampler.next_f32() as f64));
-        let Some((o, d)) = world_ray(scene, &pose, pixel, wl.lambda.x) else {
-            acc.add(response, &wl, &Default::default());
-            continue;
-        };
-        let sample = integrator.camera_sample(o, d, wl, &mut sampler, rays);
         acc.add(response, &wl, &sample);
     }
 }

@@ -53,6 +53,7 @@ fn edge_columns(text: &str) -> (Vec<f64>, turbid_render::scene::Scene) {
             max_depth: 1,
             rr_depth: 8,
             equiangular: false,
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

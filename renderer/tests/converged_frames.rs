@@ -40,6 +40,7 @@ fn the_new_samplers_keep_the_mean_and_lower_the_noise() {
         max_depth: desc.render.max_depth,
         rr_depth: desc.render.rr_depth,
         equiangular: true,
+        ..Default::default()
     };
     let run = |plain: bool, seed: u64| {
         let options = RenderOptions {

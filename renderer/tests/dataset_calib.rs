@@ -34,6 +34,7 @@ fn calib_flatport_corner_truth_lies_on_the_rendered_board_edges() {
             max_depth: 1,
             rr_depth: 8,
             equiangular: false,
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

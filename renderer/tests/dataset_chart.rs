@@ -32,6 +32,7 @@ fn colorchecker_patch_quads_enclose_the_rendered_patches() {
             max_depth: 1,
             rr_depth: 8,
             equiangular: false,
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

@@ -105,6 +105,7 @@ fn particles_are_rendered_in_front_of_the_seafloor() {
             max_depth: 1,
             rr_depth: 8,
             equiangular: false,
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

@@ -171,6 +171,7 @@ fn integrator<'s>(scene: &'s Scene, max_depth: u32, nee: MediumNee, clipping: bo
             max_depth,
             rr_depth: 100,
             equiangular: true,
+            ..Default::default()
         },
     )
     .with_medium_nee(nee)
@@ -360,6 +361,7 @@ fn roulette_after_glow_sampling_keeps_the_mean_and_the_variance() {
                 max_depth: 6,
                 rr_depth,
                 equiangular: true,
+                ..Default::default()
             },
         )
     };
@@ -403,6 +405,7 @@ fn nee_splitting_near_a_lamp_keeps_the_mean_and_lowers_the_variance() {
             max_depth: 6,
             rr_depth,
             equiangular: true,
+            ..Default::default()
         };
         let with = Integrator::new(&scene, settings);
         let without = Integrator::new(&scene, settings).without_nee_splitting();

@@ -47,6 +47,7 @@ fn compare(name: &str, spp: u32) -> Comparison {
         max_depth: desc.render.max_depth,
         rr_depth: desc.render.rr_depth,
         equiangular: desc.render.equiangular,
+        ..Default::default()
     };
     let run = |seed: u64| {
         let options = RenderOptions {

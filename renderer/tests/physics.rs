@@ -181,6 +181,7 @@ fn single_scattering_of_a_point_light_matches_quadrature() {
                 max_depth: 1,
                 rr_depth: 100,
                 equiangular,
+                ..Default::default()
             },
         );
         let rays = Cell::new(0);
@@ -209,6 +210,7 @@ fn equiangular_sampling_lowers_the_variance_of_single_scattering() {
                 max_depth: 1,
                 rr_depth: 100,
                 equiangular: eq,
+                ..Default::default()
             },
         );
         estimate(100_000, 9, |s, wl| {
@@ -259,6 +261,7 @@ fn furnace_settings(rr_depth: u32) -> IntegratorSettings {
         max_depth: 1000,
         rr_depth,
         equiangular: true,
+        ..Default::default()
     }
 }
 
@@ -395,6 +398,7 @@ fn glow_sampling_lowers_the_variance_of_a_lamp_lit_floor() {
         max_depth: 2,
         rr_depth: 8,
         equiangular: true,
+        ..Default::default()
     };
     let origin = Vec3::new(-0.2, 0.0, 1.5);
     let dir = (Vec3::new(0.3, 0.4, 0.0) - origin).normalize();
@@ -449,6 +453,7 @@ fn glow_sampling_at_medium_vertices_keeps_the_mean_of_double_scattering() {
                 max_depth,
                 rr_depth: 8,
                 equiangular: true,
+                ..Default::default()
             };
             let integ = Integrator::new(&scene, settings);
             let integ = if glow { integ } else { integ.without_glow_sampling() };
@@ -554,6 +559,7 @@ fn a_glass_sphere_in_a_furnace_neither_creates_nor_destroys_radiance() {
             max_depth: 200,
             rr_depth: 200,
             equiangular: true,
+            ..Default::default()
         },
     );
     let rays = Cell::new(0);

@@ -162,6 +162,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             max_depth: r.max_depth,
             rr_depth: r.rr_depth,
             equiangular,
+            ..Default::default()
         },
         progress: false,
         target_noise: None,

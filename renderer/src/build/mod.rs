@@ -255,6 +255,9 @@ pub fn build_scene(desc: &SceneDescription, path: &Path) -> Result<Scene, Render
     scene.pose = trajectory.pose_at(0.0);
     scene.trajectory = trajectory;
     scene.sensor = c.sensor;
+    if desc.render.estimator == crate::description::EstimatorKind::Photons {
+        crate::integrator::photon::check_scene(&scene).map_err(|e| ctx.err("render.estimator", e.to_string()))?;
+    }
     Ok(scene)
 }
 
@@ -285,5 +288,12 @@ fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
             format!("{t} must be in (0, 1), e.g. 0.02 for 2 %"),
         ));
     }
+    if !(1000..=100_000_000).contains(&r.photons) {
+        return Err(ctx.err(
+            "render.photons",
+            format!("{} must be between 1000 and 100000000", r.photons),
+        ));
+    }
+    ctx.within("render.photon_radius", Interval::closed(1e-4, 10.0), &[r.photon_radius])?;
     Ok(())
 }

@@ -99,6 +99,7 @@
 
 pub mod glow;
 pub mod medium_nee;
+pub mod photon;
 mod scatter;
 
 use std::cell::Cell;
@@ -106,6 +107,7 @@ use std::cell::Cell;
 use glam::{Vec3, Vec4};
 
 pub use medium_nee::{DEFAULT_MEDIUM_NEE, MediumNee};
+pub use photon::{Estimator, PhotonEstimate, PhotonMap};
 
 use crate::accel::SurfaceHit;
 use crate::light::Light;
@@ -131,6 +133,9 @@ pub struct IntegratorSettings {
     pub rr_depth: u32,
     /// Whether to add equiangular sampling toward point and spot lights (MIS with distance sampling).
     pub equiangular: bool,
+    /// How light that scattered more than once is estimated ([`photon`]).
+    #[serde(default)]
+    pub estimator: Estimator,
 }
 
 /// The scene file's defaults (`[render]` in scenes/README.md): 8 vertices, roulette only past
@@ -141,6 +146,7 @@ impl Default for IntegratorSettings {
             max_depth: 8,
             rr_depth: 8,
             equiangular: true,
+            estimator: Estimator::Paths,
         }
     }
 }
@@ -158,6 +164,8 @@ pub struct CameraSample {
     pub transmittance: SampledSpectrum,
     /// The first surface, if the ray hits one.
     pub first_hit: Option<FirstHit>,
+    /// The photon estimate, on the samples that gathered one ([`photon`]).
+    pub photons: Option<PhotonEstimate>,
 }
 
 /// Attributes of the first surface a camera ray meets.
@@ -343,7 +351,30 @@ impl<'s> Integrator<'s> {
         sampler: &mut Sampler,
         rays: &Cell<u64>,
     ) -> CameraSample {
+        self.camera_sample_gathering(origin, dir, wl, sampler, rays, None)
+    }
+
+    /// Whether the settings ask for photon maps ([`photon`]).
+    pub fn uses_photons(&self) -> bool {
+        matches!(self.settings.estimator, Estimator::Photons { .. })
+    }
+
+    /// [`Self::camera_sample`], with the photon estimator: with [`Estimator::Photons`] a sample
+    /// whose first vertex is diffuse or in the water ends there after its NEE, and adds the
+    /// photon estimate of J (and D) from `photons` when given; the renderer adds B's
+    /// ([`photon::splat`]).
+    pub fn camera_sample_gathering(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        wl: SampledWavelengths,
+        sampler: &mut Sampler,
+        rays: &Cell<u64>,
+        photons: Option<&PhotonMap>,
+    ) -> CameraSample {
         let scene = self.scene;
+        let photon_mode = self.uses_photons();
+        let mut estimate = PhotonEstimate::default();
         // As `scene.medium.coefficients(&wl)`, by the prepared lookups.
         let (sigma_a, sigma_s) = (self.sigma_a.sample(&wl), self.sigma_s.sample(&wl));
         let coeffs = MediumCoefficients {
@@ -374,7 +405,14 @@ impl<'s> Integrator<'s> {
             // The reflectance at the hit, looked up once for the albedo layer and the first vertex.
             let albedo = self.first_hit_albedo(&h);
             let mut clean = self.emitted(&h, &ctx);
-            clean += self.radiance_from(Vertex::Surface(h, Some(albedo)), Vec4::ONE, 1, dir, &mut ctx);
+            // With photons, a diffuse first vertex takes its NEE only (depth = max_depth ends the path).
+            let diffuse = self.diffuse_texture(&h).filter(|_| photon_mode);
+            let depth = if diffuse.is_some() { self.settings.max_depth } else { 1 };
+            clean += self.radiance_from(Vertex::Surface(h, Some(albedo)), Vec4::ONE, depth, dir, &mut ctx);
+            if let (Some(texture), Some(map)) = (diffuse, photons) {
+                let max_index = self.settings.max_depth - 1;
+                (estimate.clean, estimate.direct) = map.surface_estimate(&h, texture, albedo, h.t, max_index);
+            }
             out.clean = clean;
             out.direct = transmittance * clean;
             out.first_hit = Some(FirstHit {
@@ -412,7 +450,7 @@ impl<'s> Integrator<'s> {
                 };
                 let density = DistanceDensity::Truncated(density);
                 let mut b = self.scatter_nee(origin, dir, t_seg, density, Some(sp), Vec4::ONE, 1, &mut ctx);
-                if self.settings.max_depth > 1 {
+                if self.settings.max_depth > 1 && !photon_mode {
                     let beta = sp.tr * coeffs.sigma_s / sp.pdf;
                     let x = origin + t * dir;
                     b += self.radiance_from(Vertex::Medium { x, dir_in: dir }, beta, 1, dir, &mut ctx);
@@ -424,7 +462,19 @@ impl<'s> Integrator<'s> {
                 out.backscatter = self.scatter_nee(origin, dir, t_seg, density, None, Vec4::ONE, 1, &mut ctx);
             }
         }
+        if photons.is_some() && photon_mode {
+            out.photons = Some(estimate);
+        }
         out
+    }
+
+    /// The reflectance texture of a diffuse surface hit (`None` for a dielectric).
+    fn diffuse_texture(&self, h: &SurfaceHit) -> Option<&crate::texture::Texture> {
+        let m = &self.scene.geometry.meshes[h.mesh as usize];
+        match &self.scene.materials[m.material] {
+            Material::Diffuse { albedo } => Some(albedo),
+            Material::Dielectric { .. } => None,
+        }
     }
 
     /// The reflectance (linear sRGB) of the surface at a hit, for the albedo layer.
