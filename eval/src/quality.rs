@@ -174,6 +174,47 @@ pub struct Binary {
     pub label: String,
     /// The `turbid` executable.
     pub path: PathBuf,
+    /// `render.estimator` set in its scenes where the scene's lights allow it (`photons`: lamps
+    /// only, [`photon_capable`]); `None` renders the scenes as they are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<String>,
+}
+
+/// Whether a scene is lit by point and spot lights only (no sun, sky, directional light or
+/// emissive object), the scenes the photon estimator renders.
+pub fn photon_capable(scene: &toml::Table) -> bool {
+    let lamps_only = scene
+        .get("lights")
+        .and_then(toml::Value::as_array)
+        .is_none_or(|lights| {
+            lights
+                .iter()
+                .all(|l| matches!(l.get("type").and_then(toml::Value::as_str), Some("point" | "spot")))
+        });
+    let emissive = scene
+        .get("objects")
+        .and_then(toml::Value::as_array)
+        .is_some_and(|o| o.iter().any(|o| o.get("emission").is_some()));
+    lamps_only && !emissive && !scene.contains_key("sun") && !scene.contains_key("sky")
+}
+
+/// The scene `text` with `render.estimator = estimator`, if the scene allows it.
+fn with_estimator(text: &str, estimator: &str) -> Result<Option<String>, RunError> {
+    let mut t: toml::Table = text
+        .parse()
+        .map_err(|e| RunError::Invalid(format!("scene does not parse: {e}")))?;
+    if !photon_capable(&t) {
+        return Ok(None);
+    }
+    let render = t
+        .entry("render")
+        .or_insert_with(|| toml::Value::Table(Default::default()));
+    if let Some(r) = render.as_table_mut() {
+        r.insert("estimator".into(), toml::Value::String(estimator.into()));
+    }
+    toml::to_string(&t)
+        .map(Some)
+        .map_err(|e| RunError::Invalid(format!("scene does not serialise: {e}")))
 }
 
 /// What to run.
@@ -226,6 +267,9 @@ pub struct SceneResult {
     pub scene: String,
     /// The binary's label.
     pub binary: String,
+    /// The estimator the scene was rendered with, when the binary set one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<String>,
     /// At N and at 4N.
     pub measurements: Vec<Measurement>,
 }
@@ -304,9 +348,23 @@ pub fn run_quality(options: &QualityOptions, mut progress: impl FnMut(&str)) -> 
     std::fs::create_dir_all(&scenes_dir).map_err(|e| io(&scenes_dir, e))?;
     let mut results = Vec::new();
     for scene in &options.scenes {
-        let path = scenes_dir.join(format!("{scene}.toml"));
-        std::fs::write(&path, scene_toml(scene)?).map_err(|e| io(&path, e))?;
+        let text = scene_toml(scene)?;
+        let shared = scenes_dir.join(format!("{scene}.toml"));
+        std::fs::write(&shared, &text).map_err(|e| io(&shared, e))?;
         for binary in &options.binaries {
+            // A binary with an estimator renders its own copy of the scene with it.
+            let estimated = match &binary.estimator {
+                Some(e) => with_estimator(&text, e)?.map(|t| (e.clone(), t)),
+                None => None,
+            };
+            let path = match &estimated {
+                Some((_, t)) => {
+                    let p = scenes_dir.join(format!("{scene}.{}.toml", binary.label));
+                    std::fs::write(&p, t).map_err(|e| io(&p, e))?;
+                    p
+                }
+                None => shared.clone(),
+            };
             let dir = options.out.join("renders").join(&binary.label).join(scene);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let mut measurements = Vec::new();
@@ -328,6 +386,7 @@ pub fn run_quality(options: &QualityOptions, mut progress: impl FnMut(&str)) -> 
             results.push(SceneResult {
                 scene: scene.clone(),
                 binary: binary.label.clone(),
+                estimator: estimated.map(|(e, _)| e),
                 measurements,
             });
         }
@@ -383,10 +442,14 @@ pub fn markdown(report: &QualityReport) -> String {
         } else {
             format!("no ({})", failing.join(", "))
         };
+        let binary = match &r.estimator {
+            Some(e) => format!("{} ({e})", r.binary),
+            None => r.binary.clone(),
+        };
         s += &format!(
             "| {} | {} | {}, {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.scene,
-            r.binary,
+            binary,
             lo.spp,
             hi.spp,
             duration(hi.seconds),

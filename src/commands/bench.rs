@@ -5,7 +5,7 @@
 //!
 //! `turbid bench --perf`: the renderer's performance benchmark.
 //!
-//! `turbid bench --quality [--scenes a,b] [--baseline-binary PATH] --out DIR`: time to quality
+//! `turbid bench --quality [--scenes a,b] [--baseline-binary PATH] [--estimator E] --out DIR`: time to quality
 //! (turbid-eval's [`turbid_eval::quality`]): two seeds of each scene at N and 4N spp by this build
 //! and the baseline binary, ρ per layer, T(2 %), `quality.json` and `quality.md`.
 //!
@@ -57,6 +57,11 @@ pub struct BenchArgs {
     /// A second `turbid` binary measured in the same run by the time-to-quality benchmark.
     #[arg(long)]
     pub baseline_binary: Option<PathBuf>,
+    /// `render.estimator` for this build's renders in the time-to-quality benchmark (`photons`
+    /// or `paths`), set in the scenes lit by lamps only; the baseline renders the scenes as
+    /// they are.
+    #[arg(long, value_parser = ["photons", "paths"])]
+    pub estimator: Option<String>,
     /// Scene to benchmark (default: the embedded spot-light seafloor).
     #[arg(long)]
     pub scene: Option<PathBuf>,
@@ -231,6 +236,7 @@ fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
     let mut binaries = vec![Binary {
         label: "current".into(),
         path: current,
+        estimator: args.estimator.clone(),
     }];
     if let Some(b) = &args.baseline_binary {
         if !b.is_file() {
@@ -239,6 +245,7 @@ fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
         binaries.push(Binary {
             label: "baseline".into(),
             path: b.clone(),
+            estimator: None,
         });
     }
     let scenes = match &args.scenes {

@@ -1,0 +1,183 @@
+//! The photon-map estimator (`render.estimator = "photons"`) against the path tracer: the same
+//! image up to its stated kernel bias, with less noise; exact where it has nothing to estimate;
+//! deterministic; refused where photons cannot carry the light.
+
+use std::path::Path;
+
+use turbid_core::Image;
+use turbid_render::build::{Overrides, apply_overrides, build_scene, load_description};
+use turbid_render::description::SceneDescription;
+use turbid_render::integrator::{Estimator, IntegratorSettings};
+use turbid_render::render::{RenderOptions, render};
+use turbid_render::scene::Scene;
+
+fn luminance(img: &Image, prefix: &str) -> Vec<f64> {
+    let p = |c: &str| img.plane(&format!("{prefix}{c}")).unwrap();
+    let (r, g, b) = (p("R"), p("G"), p("B"));
+    (0..r.len())
+        .map(|i| 0.2126 * r[i] as f64 + 0.7152 * g[i] as f64 + 0.0722 * b[i] as f64)
+        .collect()
+}
+
+/// The default scene (two spots beside the camera in coastal water, `max_depth` 6) at `w` × `h`.
+fn default_scene(w: u32, h: u32) -> (SceneDescription, Scene) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/spot-seafloor.toml");
+    let mut desc = load_description(&path).unwrap();
+    apply_overrides(
+        &mut desc,
+        &Overrides {
+            resolution: Some([w, h]),
+            spp: None,
+            seed: None,
+        },
+    );
+    let scene = build_scene(&desc, &path).unwrap();
+    (desc, scene)
+}
+
+fn options(
+    desc: &SceneDescription,
+    estimator: Estimator,
+    spp: u32,
+    seed: u64,
+    threads: Option<usize>,
+) -> RenderOptions {
+    RenderOptions {
+        spp,
+        seed,
+        threads,
+        integrator: IntegratorSettings {
+            max_depth: desc.render.max_depth,
+            rr_depth: desc.render.rr_depth,
+            equiangular: true,
+            estimator,
+        },
+        progress: false,
+        target_noise: None,
+    }
+}
+
+const PHOTONS: Estimator = Estimator::Photons {
+    photons: 100_000,
+    radius: 0.1,
+};
+
+/// Per 16 × 16 region of the default scene at 64 × 48 and per layer (I, backscatter, clean), the
+/// photon estimate's region mean and the path tracer's (each 4 seeds at 64 spp)
+/// differ by less than 4 standard errors (each from its own seeds' spread) plus the kernel's
+/// stated bias allowance of 3 % of the path tracer's mean (measured on the whole default frame
+/// at 320 × 240: −1.5 % in B, −0.2 % in J, docs/measurements.md). And the relative two-seed noise
+/// of I and of J is lower with photons.
+#[test]
+fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
+    let (w, h) = (64usize, 48usize);
+    let (desc, scene) = default_scene(w as u32, h as u32);
+    let run = |estimator: Estimator, spp: u32, seed: u64| {
+        render(&scene, &options(&desc, estimator, spp, seed, None))
+            .unwrap()
+            .image
+    };
+    let photons: Vec<Image> = (1..=4).map(|s| run(PHOTONS, 64, s)).collect();
+    let paths: Vec<Image> = (11..=14).map(|s| run(Estimator::Paths, 64, s)).collect();
+    let region = |i: usize| (i / w / 16) * (w / 16) + (i % w) / 16;
+    let n_regions = (w / 16) * (h / 16);
+    for prefix in ["", "backscatter.", "clean."] {
+        // Per seed the region means, then their mean and standard error over the seeds.
+        let stats = |images: &[Image]| -> Vec<(f64, f64)> {
+            let per_seed: Vec<Vec<f64>> = images
+                .iter()
+                .map(|img| {
+                    let y = luminance(img, prefix);
+                    let mut sums = vec![0.0; n_regions];
+                    for (i, v) in y.iter().enumerate() {
+                        sums[region(i)] += v / 256.0;
+                    }
+                    sums
+                })
+                .collect();
+            let k = per_seed.len() as f64;
+            (0..n_regions)
+                .map(|r| {
+                    let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
+                    let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
+                    (m, (var / k).sqrt())
+                })
+                .collect()
+        };
+        let (ph, pt) = (stats(&photons), stats(&paths));
+        for r in 0..n_regions {
+            let ((m1, s1), (m2, s2)) = (ph[r], pt[r]);
+            let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.03 * m2.abs();
+            assert!(
+                (m1 - m2).abs() <= bound,
+                "layer '{prefix}' region {r}: photons {m1:.5} ± {s1:.5}, paths {m2:.5} ± {s2:.5}"
+            );
+        }
+    }
+    let rho = |a: &Image, b: &Image, prefix: &str| {
+        let (a, b) = (luminance(a, prefix), luminance(b, prefix));
+        let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
+        let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
+        msd.sqrt() / mean
+    };
+    for prefix in ["", "clean."] {
+        let (ph, pt) = (rho(&photons[0], &photons[1], prefix), rho(&paths[0], &paths[1], prefix));
+        assert!(
+            ph < pt,
+            "layer '{prefix}': rho {ph:.3} with photons, {pt:.3} with paths"
+        );
+    }
+}
+
+/// With `max_depth` 1 there is no multiply scattered light for photons to carry: the photon
+/// estimator renders exactly what the path tracer does, bit for bit.
+#[test]
+fn single_scattering_is_the_path_tracer_bit_for_bit() {
+    let (mut desc, scene) = default_scene(32, 24);
+    desc.render.max_depth = 1;
+    let a = render(&scene, &options(&desc, PHOTONS, 8, 3, None)).unwrap().image;
+    let b = render(&scene, &options(&desc, Estimator::Paths, 8, 3, None))
+        .unwrap()
+        .image;
+    for c in ["R", "G", "B", "clean.R", "backscatter.G", "direct.B"] {
+        assert_eq!(a.plane(c).unwrap(), b.plane(c).unwrap(), "channel {c}");
+    }
+}
+
+/// Photon maps are traced and summed in a fixed order: one thread and three give the same bits.
+#[test]
+fn photon_renders_are_bit_identical_at_any_thread_count() {
+    let (desc, scene) = default_scene(40, 30);
+    let one = render(&scene, &options(&desc, PHOTONS, 16, 5, Some(1))).unwrap();
+    let three = render(&scene, &options(&desc, PHOTONS, 16, 5, Some(3))).unwrap();
+    assert_eq!(one.stats.photons, 200_000);
+    for c in [
+        "R",
+        "G",
+        "B",
+        "clean.R",
+        "clean.G",
+        "backscatter.B",
+        "direct.R",
+        "transmission.G",
+    ] {
+        assert_eq!(
+            one.image.plane(c).unwrap(),
+            three.image.plane(c).unwrap(),
+            "channel {c}"
+        );
+    }
+}
+
+/// The scene builder refuses photons for light they do not carry, naming the key.
+#[test]
+fn photons_are_refused_for_a_sunlit_scene() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sun-seafloor.toml");
+    let mut desc = load_description(&path).unwrap();
+    desc.render.estimator = turbid_render::description::EstimatorKind::Photons;
+    let err = build_scene(&desc, &path)
+        .err()
+        .expect("a sunlit scene with photons must be refused")
+        .to_string();
+    assert!(err.contains("render.estimator") && err.contains("sun"), "{err}");
+}
