@@ -297,6 +297,24 @@ emission = { radiance = nan }"#,
             "render.exposure",
         ),
         (
+            "photon radius nan",
+            edit(
+                "max_depth = 2",
+                "max_depth = 2\nestimator = \"photons\"\nphoton_radius = nan",
+            ),
+            "render.photon_radius",
+        ),
+        (
+            "photons 10",
+            edit("max_depth = 2", "max_depth = 2\nestimator = \"photons\"\nphotons = 10"),
+            "render.photons",
+        ),
+        (
+            "estimator unknown",
+            edit("max_depth = 2", "max_depth = 2\nestimator = \"beams\""),
+            "estimator",
+        ),
+        (
             "camera position nan",
             edit("position = [0.0, -2.0, 1.5]", "position = [0.0, nan, 1.5]"),
             "camera.position",

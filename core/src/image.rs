@@ -221,8 +221,29 @@ impl Image {
         Ok(img)
     }
 
+    /// Refuses NaN in any channel and infinities outside `Z` (whose +∞ means "no surface"):
+    /// no file Turbid writes carries them, so every EXR written, by a user or a test, is checked.
+    fn check_finite(&self, path: &Path) -> Result<(), CoreError> {
+        for (name, plane) in self.names.iter().zip(&self.planes) {
+            let bad = |v: f32| v.is_nan() || (v.is_infinite() && !(name == "Z" && v > 0.0));
+            if let Some(i) = plane.iter().position(|&v| bad(v)) {
+                return Err(CoreError::Encode {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "channel {name} is {} at pixel ({}, {}); no EXR may hold NaN, nor infinity outside Z",
+                        plane[i],
+                        i % self.width.max(1),
+                        i / self.width.max(1)
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Writes all channels as one single-part f32 OpenEXR file (channels sorted by name, as the
-    /// format requires), through a temporary file that is renamed into place.
+    /// format requires), through a temporary file that is renamed into place. An image with NaN,
+    /// or with an infinity outside `Z`, is refused before anything is written.
     pub fn write_exr(&self, path: &Path) -> Result<(), CoreError> {
         use exr::prelude::{
             AnyChannel, AnyChannels, Encoding, FlatSamples, Layer, LayerAttributes, SmallVec, WritableImage,
@@ -230,6 +251,7 @@ impl Image {
         if self.planes.is_empty() {
             return Err(CoreError::Shape("an EXR needs at least one channel".into()));
         }
+        self.check_finite(path)?;
         let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = self
             .names
             .iter()
@@ -408,6 +430,36 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The census of every EXR written: NaN anywhere and infinity outside `Z` are refused, the
+    /// message names the file, the channel and the pixel, and nothing is left behind.
+    #[test]
+    fn exr_with_nan_or_infinity_outside_z_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        for (channel, value) in [
+            ("R", f32::NAN),
+            ("clean.G", f32::INFINITY),
+            ("Z", f32::NAN),
+            ("Z", f32::NEG_INFINITY),
+        ] {
+            let mut img = Image::new(3, 2, &["R", "clean.G", "Z"]);
+            img.plane_mut(channel).unwrap()[4] = value;
+            let path = dir.path().join("bad.exr");
+            let err = img.write_exr(&path).unwrap_err().to_string();
+            assert!(
+                err.contains("bad.exr") && err.contains(channel) && err.contains("(1, 1)"),
+                "{err}"
+            );
+            assert_eq!(
+                std::fs::read_dir(dir.path()).unwrap().count(),
+                0,
+                "a file was left behind"
+            );
+        }
+        let mut img = Image::new(3, 2, &["R", "Z"]);
+        img.plane_mut("Z").unwrap()[0] = f32::INFINITY;
+        img.write_exr(&dir.path().join("ok.exr")).unwrap();
+    }
 
     #[test]
     fn exr_round_trip_keeps_every_layer_bit_exact() {

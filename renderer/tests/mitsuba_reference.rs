@@ -240,3 +240,67 @@ fn henyey_greenstein_water_matches_mitsuba() {
 fn petzold_water_matches_mitsuba() {
     compare("petzold", 1024);
 }
+
+/// The photon estimator (`render.estimator = "photons"`, r = 0.1 m) on the scene with multiply
+/// scattered lamp light (`spot-multiple.toml`, three vertices; its reference has 131072 spp):
+/// per 4 × 4 region and channel, the mean of 4 seeds at 64 spp is within 4
+/// standard errors (its seeds' spread combined with the reference's) plus the kernel's bias
+/// allowance of 3 % of the reference's mean (tests/photons.rs states the same against the path
+/// tracer).
+#[test]
+fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
+    use turbid_render::integrator::Estimator;
+    for name in ["spot-multiple"] {
+        let scene_path = repo().join(format!("tools/mitsuba/scenes/{name}.toml"));
+        let desc = load_description(&scene_path).unwrap();
+        let scene = build_scene(&desc, &scene_path).unwrap();
+        let settings = IntegratorSettings {
+            max_depth: desc.render.max_depth,
+            rr_depth: desc.render.rr_depth,
+            equiangular: desc.render.equiangular,
+            estimator: Estimator::Photons {
+                photons: 100_000,
+                radius: 0.1,
+            },
+        };
+        let images: Vec<Image> = (21..25)
+            .map(|seed| {
+                let options = RenderOptions {
+                    spp: 64,
+                    seed,
+                    threads: None,
+                    integrator: settings,
+                    progress: false,
+                    target_noise: None,
+                };
+                render(&scene, &options).unwrap().image
+            })
+            .collect();
+        let reference = Image::read_exr(&repo().join(format!("renderer/tests/data/mitsuba/{name}.exr"))).unwrap();
+        let (w, h) = (reference.width(), reference.height());
+        for ch in ["R", "G", "B"] {
+            let pm = reference.plane(ch).unwrap();
+            let pv = reference.plane(&format!("var.{ch}")).unwrap();
+            for ry in 0..4 {
+                for rx in 0..4 {
+                    let pixels: Vec<usize> = (ry * h / 4..(ry + 1) * h / 4)
+                        .flat_map(|y| (rx * w / 4..(rx + 1) * w / 4).map(move |x| y * w + x))
+                        .collect();
+                    let n = pixels.len() as f64;
+                    let mean_of = |p: &[f32]| pixels.iter().map(|&i| p[i] as f64).sum::<f64>() / n;
+                    let seeds: Vec<f64> = images.iter().map(|img| mean_of(img.plane(ch).unwrap())).collect();
+                    let t = seeds.iter().sum::<f64>() / 4.0;
+                    let var_t = seeds.iter().map(|s| (s - t).powi(2)).sum::<f64>() / 3.0 / 4.0;
+                    let m = mean_of(pm);
+                    let var_m = pixels.iter().map(|&i| pv[i] as f64).sum::<f64>() / (n * n);
+                    let bound = 4.0 * (var_t + var_m).sqrt() + 0.03 * m.abs();
+                    assert!(
+                        (t - m).abs() <= bound,
+                        "{name}: region {} channel {ch}: photons {t} vs Mitsuba {m} (bound {bound})",
+                        ry * 4 + rx
+                    );
+                }
+            }
+        }
+    }
+}
