@@ -211,6 +211,9 @@ pub struct RenderSection {
     pub photons: u32,
     /// With `estimator = "photons"`: the kernel radius, metres.
     pub photon_radius: f32,
+    /// With `estimator = "photons"`: take B's multiply scattered light from water photons too
+    /// (by default only J's comes from photons and B's from paths).
+    pub photon_backscatter: bool,
 }
 
 /// `render.estimator`.
@@ -237,6 +240,7 @@ impl RenderSection {
             EstimatorKind::Photons => crate::integrator::Estimator::Photons {
                 photons: self.photons,
                 radius: self.photon_radius,
+                backscatter: self.photon_backscatter,
             },
         }
     }
@@ -257,6 +261,7 @@ impl Default for RenderSection {
             estimator: EstimatorKind::Paths,
             photons: DEFAULT_PHOTONS,
             photon_radius: DEFAULT_PHOTON_RADIUS,
+            photon_backscatter: false,
         }
     }
 }

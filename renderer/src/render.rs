@@ -214,7 +214,11 @@ pub fn render_with(
         let mut start = done;
         while start < pass_end {
             let (end, maps) = match integrator.settings().estimator {
-                Estimator::Photons { photons, radius } => {
+                Estimator::Photons {
+                    photons,
+                    radius,
+                    backscatter,
+                } => {
                     let batch = start / BATCH_SAMPLES;
                     let end = ((batch + 1) * BATCH_SAMPLES).min(pass_end);
                     let half = photons.div_ceil(2);
@@ -222,8 +226,11 @@ pub fn render_with(
                     let maps = pool.install(|| {
                         [0u64, 1].map(|h| {
                             let seed = photon_seed(options.seed, batch, h);
-                            let map =
-                                PhotonMap::build(scene, &response, integrator.settings().max_depth, half, radius, seed);
+                            let max_depth = integrator.settings().max_depth;
+                            let map = PhotonMap::build(scene, &response, max_depth, half, radius, backscatter, seed);
+                            if !backscatter {
+                                return (map, Vec::new());
+                            }
                             // The rays of the sample of this half that gathers.
                             let s = batch * BATCH_SAMPLES + h as u32;
                             let rays = (0..w * h_px)

@@ -261,6 +261,7 @@ fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
             estimator: Estimator::Photons {
                 photons: 100_000,
                 radius: 0.1,
+                backscatter: true,
             },
         };
         let images: Vec<Image> = (21..25)

@@ -60,10 +60,19 @@ fn options(
 const PHOTONS: Estimator = Estimator::Photons {
     photons: 100_000,
     radius: 0.1,
+    backscatter: false,
+};
+
+/// [`PHOTONS`] with B's multiply scattered light from water photons too.
+const PHOTONS_WATER: Estimator = Estimator::Photons {
+    photons: 100_000,
+    radius: 0.1,
+    backscatter: true,
 };
 
 /// Per 16 × 16 region of the default scene at 64 × 48 and per layer (I, backscatter, clean), the
-/// photon estimate's region mean and the path tracer's (each 4 seeds at 64 spp)
+/// photon estimate's region mean (J's multiply scattered light from photons, and B's too) and
+/// the path tracer's (each 4 seeds at 64 spp)
 /// differ by less than 4 standard errors (each from its own seeds' spread) plus the kernel's
 /// stated bias allowance of 3 % of the path tracer's mean (measured on the whole default frame
 /// at 320 × 240: −1.5 % in B, −0.2 % in J, docs/measurements.md). And the relative two-seed noise
@@ -77,55 +86,57 @@ fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
             .unwrap()
             .image
     };
-    let photons: Vec<Image> = (1..=4).map(|s| run(PHOTONS, 64, s)).collect();
     let paths: Vec<Image> = (11..=14).map(|s| run(Estimator::Paths, 64, s)).collect();
-    let region = |i: usize| (i / w / 16) * (w / 16) + (i % w) / 16;
-    let n_regions = (w / 16) * (h / 16);
-    for prefix in ["", "backscatter.", "clean."] {
-        // Per seed the region means, then their mean and standard error over the seeds.
-        let stats = |images: &[Image]| -> Vec<(f64, f64)> {
-            let per_seed: Vec<Vec<f64>> = images
-                .iter()
-                .map(|img| {
-                    let y = luminance(img, prefix);
-                    let mut sums = vec![0.0; n_regions];
-                    for (i, v) in y.iter().enumerate() {
-                        sums[region(i)] += v / 256.0;
-                    }
-                    sums
-                })
-                .collect();
-            let k = per_seed.len() as f64;
-            (0..n_regions)
-                .map(|r| {
-                    let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
-                    let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
-                    (m, (var / k).sqrt())
-                })
-                .collect()
+    for estimator in [PHOTONS, PHOTONS_WATER] {
+        let photons: Vec<Image> = (1..=4).map(|s| run(estimator, 64, s)).collect();
+        let region = |i: usize| (i / w / 16) * (w / 16) + (i % w) / 16;
+        let n_regions = (w / 16) * (h / 16);
+        for prefix in ["", "backscatter.", "clean."] {
+            // Per seed the region means, then their mean and standard error over the seeds.
+            let stats = |images: &[Image]| -> Vec<(f64, f64)> {
+                let per_seed: Vec<Vec<f64>> = images
+                    .iter()
+                    .map(|img| {
+                        let y = luminance(img, prefix);
+                        let mut sums = vec![0.0; n_regions];
+                        for (i, v) in y.iter().enumerate() {
+                            sums[region(i)] += v / 256.0;
+                        }
+                        sums
+                    })
+                    .collect();
+                let k = per_seed.len() as f64;
+                (0..n_regions)
+                    .map(|r| {
+                        let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
+                        let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
+                        (m, (var / k).sqrt())
+                    })
+                    .collect()
+            };
+            let (ph, pt) = (stats(&photons), stats(&paths));
+            for r in 0..n_regions {
+                let ((m1, s1), (m2, s2)) = (ph[r], pt[r]);
+                let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.03 * m2.abs();
+                assert!(
+                    (m1 - m2).abs() <= bound,
+                    "{estimator:?}, layer '{prefix}' region {r}: photons {m1:.5} ± {s1:.5}, paths {m2:.5} ± {s2:.5}"
+                );
+            }
+        }
+        let rho = |a: &Image, b: &Image, prefix: &str| {
+            let (a, b) = (luminance(a, prefix), luminance(b, prefix));
+            let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
+            let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
+            msd.sqrt() / mean
         };
-        let (ph, pt) = (stats(&photons), stats(&paths));
-        for r in 0..n_regions {
-            let ((m1, s1), (m2, s2)) = (ph[r], pt[r]);
-            let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.03 * m2.abs();
+        for prefix in ["", "clean."] {
+            let (ph, pt) = (rho(&photons[0], &photons[1], prefix), rho(&paths[0], &paths[1], prefix));
             assert!(
-                (m1 - m2).abs() <= bound,
-                "layer '{prefix}' region {r}: photons {m1:.5} ± {s1:.5}, paths {m2:.5} ± {s2:.5}"
+                ph < pt,
+                "{estimator:?}, layer '{prefix}': rho {ph:.3} with photons, {pt:.3} with paths"
             );
         }
-    }
-    let rho = |a: &Image, b: &Image, prefix: &str| {
-        let (a, b) = (luminance(a, prefix), luminance(b, prefix));
-        let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
-        let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
-        msd.sqrt() / mean
-    };
-    for prefix in ["", "clean."] {
-        let (ph, pt) = (rho(&photons[0], &photons[1], prefix), rho(&paths[0], &paths[1], prefix));
-        assert!(
-            ph < pt,
-            "layer '{prefix}': rho {ph:.3} with photons, {pt:.3} with paths"
-        );
     }
 }
 
@@ -148,8 +159,8 @@ fn single_scattering_is_the_path_tracer_bit_for_bit() {
 #[test]
 fn photon_renders_are_bit_identical_at_any_thread_count() {
     let (desc, scene) = default_scene(40, 30);
-    let one = render(&scene, &options(&desc, PHOTONS, 16, 5, Some(1))).unwrap();
-    let three = render(&scene, &options(&desc, PHOTONS, 16, 5, Some(3))).unwrap();
+    let one = render(&scene, &options(&desc, PHOTONS_WATER, 16, 5, Some(1))).unwrap();
+    let three = render(&scene, &options(&desc, PHOTONS_WATER, 16, 5, Some(3))).unwrap();
     assert_eq!(one.stats.photons, 200_000);
     for c in [
         "R",

@@ -450,7 +450,16 @@ impl<'s> Integrator<'s> {
                 };
                 let density = DistanceDensity::Truncated(density);
                 let mut b = self.scatter_nee(origin, dir, t_seg, density, Some(sp), Vec4::ONE, 1, &mut ctx);
-                if self.settings.max_depth > 1 && !photon_mode {
+                // With photons, only a scattering point in the camera's near field continues.
+                let near = match self.settings.estimator {
+                    Estimator::Photons {
+                        radius,
+                        backscatter: true,
+                        ..
+                    } => photon::NEAR_FIELD_RADII * radius,
+                    _ => f32::INFINITY,
+                };
+                if self.settings.max_depth > 1 && t < near {
                     let beta = sp.tr * coeffs.sigma_s / sp.pdf;
                     let x = origin + t * dir;
                     b += self.radiance_from(Vertex::Medium { x, dir_in: dir }, beta, 1, dir, &mut ctx);

@@ -8,22 +8,23 @@
 //! times (`docs/measurements.md`, "Where a lamp-lit frame's noise is"): a camera path finds the
 //! glow around a lamp and the lamp's forward-scattered beam only by chance. Photons traced from
 //! the lamps go where that light goes. With [`Estimator::Photons`], a camera sample whose first
-//! vertex is a diffuse surface or in the water keeps the path tracer's next-event estimation of
-//! the lamps' unscattered light there (single scattering for B, direct lighting for J), and takes
-//! everything else from photons:
+//! vertex is a diffuse surface keeps the path tracer's next-event estimation of the lamps'
+//! unscattered light there and takes the rest of J from the photons on surfaces:
 //!
 //! ```text
 //! J(x) = NEE(x) + ρ(x)/π Σ_p K(|x − x_p|) Φ_p                    (photons on surfaces)
-//! B    = NEE along [0, t_s) + Σ_p K(d⊥) T(t_p) σ_s p(θ_p) Φ_p     (photons in the water)
+//! B    = NEE along [0, t_s) + Σ_p K(d⊥) T(t_p) σ_s p(θ_p) Φ_p     (photons in the water, optional)
 //! ```
 //!
-//! with K the 2D Epanechnikov kernel of radius r ([`map`]), t_p and d⊥ a water photon's distance
-//! along and from the camera ray (the beam radiance estimate, summed by splatting the photons
-//! onto the image, [`splat`]), and photons stored only from their second interaction on, up to
-//! the path tracer's `max_depth` ([`trace`]). A sample whose first
-//! surface is a clear dielectric is path traced in full. Light from the sun, the sky, area and
-//! directional lights is not in the photons, so the estimator is for scenes lit by point and spot
-//! lights only (the scene builder refuses others).
+//! with K the 2D Epanechnikov kernel of radius r ([`map`]) and photons stored only from their
+//! second interaction on, up to the path tracer's `max_depth` ([`trace`]). B's multiply scattered
+//! light is path traced unless `backscatter` is set; then it comes from water photons, t_p and d⊥
+//! being a photon's distance along and from the camera ray (the beam radiance estimate, summed by
+//! splatting the photons onto the image, [`splat`]), except within [`NEAR_FIELD_RADII`] r of the
+//! camera, where every ray would share the same few photons and the path tracer continues. A
+//! sample whose first surface is a clear dielectric is path traced in full. Light from the sun,
+//! the sky, area and directional lights is not in the photons, so the estimator is for scenes lit
+//! by point and spot lights only (the scene builder refuses others).
 //!
 //! # Bias and noise
 //!
@@ -31,9 +32,10 @@
 //! consistent (the bias vanishes as r → 0). Indirect lamp light is smooth on the scale of the
 //! default r = 0.1 m, so the blur is small; the measured bias and the noise at equal time are in
 //! `docs/measurements.md` ("Photon maps"). The path tracer ([`Estimator::Paths`], the default)
-//! stays the unbiased reference. On surfaces the photons converge far faster than paths; in the
-//! water less so, because the forward peak of the phase function weighs the few photons that
-//! travel toward the camera heavily (p(0°) / p(180°) ≈ 7000 at g = 0.9). Each batch of 8 samples
+//! stays the unbiased reference. On surfaces the photons converge far faster than paths (J's time
+//! to 2 % noise falls 98× in the default scene); in the water they do not, because the forward
+//! peak of the phase function weighs the few photons that travel toward the camera heavily
+//! (p(0°) / p(180°) ≈ 7000 at g = 0.9), which is why B's photons are optional. Each batch of 8 samples
 //! per pixel traces its own pair of photon maps (one for the even samples, one for the odd, so the
 //! two halves of a render stay independent and their difference still measures all the noise),
 //! so more samples also mean more photons, and a noise target ([`crate::render`]) converges.
@@ -58,6 +60,11 @@ use crate::texture::Texture;
 use map::{MAX_SPECTRA, PhotonGrid, channels};
 use nodes::{GROUPS, NodeSpectrum, NodeWeights, node_groups};
 
+/// The camera's near field in kernel radii: photons are not used within this distance of the
+/// camera along its rays, where every ray passes within r of the same photons (their estimate
+/// would be one shared, noisy value); the path tracer estimates that stretch instead.
+pub const NEAR_FIELD_RADII: f32 = 4.0;
+
 /// Samples per pixel that share one pair of photon maps.
 pub const BATCH_SAMPLES: u32 = 8;
 
@@ -74,6 +81,8 @@ pub enum Estimator {
         photons: u32,
         /// The kernel radius r, metres.
         radius: f32,
+        /// Whether B's multiply scattered light comes from water photons too (else from paths).
+        backscatter: bool,
     },
 }
 
@@ -150,13 +159,15 @@ pub struct PhotonMap {
 
 impl PhotonMap {
     /// Traces `photons` photons of `scene` from the random stream `seed` and bins them with
-    /// kernel radius `radius`; `response` is the film's, `max_depth` the path tracer's.
+    /// kernel radius `radius`, keeping the water photons if `water`; `response` is the film's,
+    /// `max_depth` the path tracer's.
     pub fn build(
         scene: &Scene,
         response: &SpectralResponse,
         max_depth: u32,
         photons: u32,
         radius: f32,
+        water: bool,
         seed: u64,
     ) -> Self {
         let groups = node_groups();
@@ -188,6 +199,7 @@ impl PhotonMap {
             cdf,
             sigma_s,
             sigma_t,
+            water,
         };
         let traced = tracer.trace(photons as usize, seed);
         log::debug!(
@@ -242,6 +254,11 @@ impl PhotonMap {
     /// The kernel radius of the water photons, metres.
     fn water_radius(&self) -> f32 {
         self.water_radius
+    }
+
+    /// Where the camera's near field ends along a ray ([`NEAR_FIELD_RADII`]), metres.
+    pub fn near_field(&self) -> f32 {
+        NEAR_FIELD_RADII * self.water_radius
     }
 
     /// The kernel at squared distance `d2` with squared radius `r2`.

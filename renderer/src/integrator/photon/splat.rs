@@ -96,7 +96,7 @@ impl PhotonMap {
         };
         let r = self.water_radius();
         // Pixels whose rays may pass within r: a window of r's image size with a margin for lens
-        // distortion, or every pixel for a photon within 2r of the camera.
+        // distortion (or every pixel, for a photon beside the camera).
         let (w, h) = (rays.width as i64, rays.height as i64);
         let reach = if depth > 2.0 * r {
             ((1.5 * r * rays.fx / depth).ceil() + 1.0) as i64
@@ -111,6 +111,11 @@ impl PhotonMap {
         let Some((o, d, _)) = rays.rays[centre] else {
             return;
         };
+        // The near field is the path tracer's.
+        let near = self.near_field();
+        if ph.p.distance(o) < near {
+            return;
+        }
         let (c0, c1, t0, p_hat) = self.toward(ph, o, d);
         if c0 == Vec3::ZERO || !(p_hat > 0.0) {
             return;
@@ -123,7 +128,7 @@ impl PhotonMap {
                 let v = ph.p - o;
                 let t = v.dot(d);
                 let d2 = v.length_squared() - t * t;
-                if t >= 0.0 && t <= t_s && d2 < r2 {
+                if t >= near && t <= t_s && d2 < r2 {
                     let phase = self.phase_at_550(ph.dir, -d) / p_hat;
                     let c = (c0 - (t - t0) * c1) * phase;
                     buffer[i] += c * self.kernel(d2.max(0.0), r2);

@@ -42,6 +42,8 @@ pub struct Tracer<'s> {
     pub cdf: Vec<f32>,
     pub sigma_s: NodeSpectrum,
     pub sigma_t: NodeSpectrum,
+    /// Whether water interactions are stored.
+    pub water: bool,
 }
 
 impl Tracer<'_> {
@@ -132,7 +134,7 @@ impl Tracer<'_> {
                     let tr = NodeSpectrum::transmittance(&self.sigma_t, d);
                     beta *= tr / (self.sigma_t * tr).mean();
                     let x = pos + d * dir;
-                    if store {
+                    if store && self.water {
                         out.water.push(Photon {
                             p: x,
                             dir,
