@@ -480,8 +480,26 @@ fn exr_bytes(values: [f32; 3], bad: f32) -> Vec<u8> {
         }
     }
     img.plane_at_mut(1)[5] = bad;
-    img.write_exr(&path).unwrap();
+    write_hostile_exr(&path, &img);
     std::fs::read(&path).unwrap()
+}
+
+/// Writes an image as EXR with the `exr` crate itself: turbid-core refuses to write the NaN and
+/// infinite values these inputs must carry.
+fn write_hostile_exr(path: &Path, img: &turbid_core::Image) {
+    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Layer, LayerAttributes, WritableImage};
+    let channels = img
+        .channel_names()
+        .iter()
+        .map(|n| AnyChannel::new(n.as_str(), FlatSamples::F32(img.plane(n).unwrap().to_vec())))
+        .collect();
+    let layer = Layer::new(
+        (img.width(), img.height()),
+        LayerAttributes::default(),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
+    exr::prelude::Image::from_layer(layer).write().to_file(path).unwrap();
 }
 
 #[test]
@@ -761,7 +779,7 @@ fn write_exr(path: &Path, bad: Option<f32>) {
     if let Some(b) = bad {
         img.plane_at_mut(2)[13] = b;
     }
-    img.write_exr(path).unwrap();
+    write_hostile_exr(path, &img);
 }
 
 fn write_png(path: &Path, shade: u8) {
@@ -793,7 +811,7 @@ fn enhance_refuses_non_finite_inputs_and_outputs_that_overwrite() {
     let mut z = turbid_core::Image::new(8, 6, &["Z"]);
     z.plane_at_mut(0).fill(2.0);
     z.plane_at_mut(0)[3] = f32::NAN;
-    z.write_exr(&range).unwrap();
+    write_hostile_exr(&range, &z);
     let o = turbid(&["enhance", "sea-thru", s(&ok), "--range", s(&range), "--out", s(&out)]);
     assert_refused(&o, "NaN range", &["range.exr", "pixel (3, 0)"]);
     // The output is the input.

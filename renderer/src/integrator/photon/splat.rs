@@ -10,7 +10,7 @@
 //! estimate a gather along each of them would give, for the cost of the pairs it sums instead of
 //! a search of a grid per ray.
 
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, Vec3};
 use rayon::prelude::*;
 use turbid_core::camera::Pose;
 
@@ -59,7 +59,7 @@ impl PixelRays {
 
     /// The pixel a world point projects to, and its depth in the camera frame.
     fn project(&self, scene: &Scene, p: Vec3) -> Option<(DVec2, f32)> {
-        let q = self.to_camera.transform_point(DVec3::from(p.as_dvec3()));
+        let q = self.to_camera.transform_point(p.as_dvec3());
         (q.z > 0.0).then_some(())?;
         Some((scene.camera.project(q, 550.0)?, q.z as f32))
     }
