@@ -208,46 +208,16 @@ pub fn render_with(
     let mut noise = None;
     let mut photons_traced = 0u64;
     for pass_end in pass_ends(options) {
-        bar.set_position(0);
         // With photons, each batch of samples traces its own two maps first (module doc of
         // `integrator::photon`); the path tracer renders the pass at once.
+        let batches = batch_ends(integrator.settings().estimator, done, pass_end);
+        bar.set_length((h_px * batches.len()) as u64);
+        bar.set_position(0);
         let mut start = done;
-        while start < pass_end {
-            let (end, maps) = match integrator.settings().estimator {
-                Estimator::Photons {
-                    photons,
-                    radius,
-                    backscatter,
-                } => {
-                    let batch = start / BATCH_SAMPLES;
-                    let end = ((batch + 1) * BATCH_SAMPLES).min(pass_end);
-                    let half = photons.div_ceil(2);
-                    let t0 = Instant::now();
-                    let maps = pool.install(|| {
-                        [0u64, 1].map(|h| {
-                            let seed = photon_seed(options.seed, batch, h);
-                            let max_depth = integrator.settings().max_depth;
-                            let map = PhotonMap::build(scene, &response, max_depth, half, radius, backscatter, seed);
-                            if !backscatter {
-                                return (map, Vec::new());
-                            }
-                            // The rays of the sample of this half that gathers.
-                            let s = batch * BATCH_SAMPLES + h as u32;
-                            let rays = (0..w * h_px)
-                                .into_par_iter()
-                                .map(|i| sample_ray(scene, integrator, options, i % w, i / w, s).2)
-                                .collect();
-                            let b = map.splat_backscatter(scene, &PixelRays::new(scene, rays));
-                            (map, b)
-                        })
-                    });
-                    photons_traced += 2 * half as u64;
-                    log::debug!("batch {batch}: photon maps in {:.2} s", t0.elapsed().as_secs_f64());
-                    (end, Some(maps))
-                }
-                Estimator::Paths => (pass_end, None),
-            };
-            let pass_rays: u64 = pool.install(|| {
+        for end in batches {
+            let (maps, traced) = photon_maps(scene, integrator, &response, options, start / BATCH_SAMPLES, &pool);
+            photons_traced += traced;
+            let batch_rays: u64 = pool.install(|| {
                 halves
                     .par_chunks_mut(w.max(1))
                     .enumerate()
@@ -261,14 +231,12 @@ pub fn render_with(
                             };
                             render_pixel(scene, integrator, &response, options, pixel, maps.as_ref(), acc, &rays);
                         }
-                        if end == pass_end {
-                            bar.inc(1);
-                        }
+                        bar.inc(1);
                         rays.get()
                     })
                     .sum()
             });
-            rays += pass_rays;
+            rays += batch_rays;
             start = end;
         }
         done = pass_end;
@@ -363,6 +331,66 @@ fn sample_ray(
     let pose = scene.trajectory.pose_at(exposure.at(sampler.next_f32() as f64));
     let ray = world_ray(scene, &pose, pixel, wl.lambda.x);
     (sampler, wl, ray)
+}
+
+/// Where the renders of the samples `done..pass_end` end: at once for the path tracer, at every
+/// batch of [`BATCH_SAMPLES`] with photons.
+fn batch_ends(estimator: Estimator, done: u32, pass_end: u32) -> Vec<u32> {
+    match estimator {
+        Estimator::Paths => vec![pass_end],
+        Estimator::Photons { .. } => {
+            let mut ends = Vec::new();
+            let mut end = done;
+            while end < pass_end {
+                end = ((end / BATCH_SAMPLES + 1) * BATCH_SAMPLES).min(pass_end);
+                ends.push(end);
+            }
+            ends
+        }
+    }
+}
+
+/// The two photon maps of sample batch `batch` (one per half), each with the B it splatted per
+/// pixel when B takes photons, and the photons traced; `None` for the path tracer.
+fn photon_maps(
+    scene: &Scene,
+    integrator: &Integrator,
+    response: &SpectralResponse,
+    options: &RenderOptions,
+    batch: u32,
+    pool: &rayon::ThreadPool,
+) -> (Option<[HalfMap; 2]>, u64) {
+    let Estimator::Photons {
+        photons,
+        radius,
+        backscatter,
+    } = integrator.settings().estimator
+    else {
+        return (None, 0);
+    };
+    let (w, h_px) = (scene.camera.width as usize, scene.camera.height as usize);
+    let half = photons.div_ceil(2);
+    let max_depth = integrator.settings().max_depth;
+    let t0 = Instant::now();
+    let maps = pool.install(|| {
+        [0u64, 1].map(|h| {
+            let seed = photon_seed(options.seed, batch, h);
+            let map = PhotonMap::build(scene, response, max_depth, half, radius, backscatter, seed);
+            if !backscatter {
+                return (map, Vec::new());
+            }
+            // The rays of the sample of this half that gathers.
+            let s = batch * BATCH_SAMPLES + h as u32;
+            let rays = (0..w * h_px)
+                .into_par_iter()
+                .map(|i| sample_ray(scene, integrator, options, i % w, i / w, s).2)
+                .collect();
+            let b = map.splat_backscatter(scene, &PixelRays::new(scene, rays));
+            (map, b)
+        })
+    });
+    log::debug!("batch {batch}: photon maps in {:.2} s", t0.elapsed().as_secs_f64());
+    (Some(maps), 2 * half as u64)
 }
 
 /// The random stream of photon map `half` (0 or 1) of sample batch `batch`.

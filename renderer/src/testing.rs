@@ -4,6 +4,9 @@
 //! Bins whose expected count is below 5 are pooled (Cochran's rule); the statistic is compared
 //! with the chi-square distribution through the Wilson–Hilferty normal approximation, and a test
 //! fails when its p-value is below 1e-3 (fixed seeds, so a passing test passes every time).
+//!
+//! Also the frame helpers the image-level tests share: the default scene at a test size and a
+//! layer's luminance.
 
 use glam::{Vec2, Vec3};
 
@@ -144,4 +147,30 @@ pub fn erfc(x: f64) -> f64 {
                                     + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
             .exp();
     if x >= 0.0 { r } else { 2.0 - r }
+}
+
+/// The default scene (`scenes/spot-seafloor.toml`) at `width` × `height`, and its description.
+pub fn default_scene(width: u32, height: u32) -> (crate::description::SceneDescription, crate::scene::Scene) {
+    use crate::build::{Overrides, apply_overrides, build_scene, load_description};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/spot-seafloor.toml");
+    let mut desc = load_description(&path).expect("the default scene loads");
+    apply_overrides(
+        &mut desc,
+        &Overrides {
+            resolution: Some([width, height]),
+            spp: None,
+            seed: None,
+        },
+    );
+    let scene = build_scene(&desc, &path).expect("the default scene builds");
+    (desc, scene)
+}
+
+/// The Rec. 709 luminance of layer `prefix` (`""` for I, `"clean."`, ...) per pixel.
+pub fn layer_luminance(img: &turbid_core::Image, prefix: &str) -> Vec<f64> {
+    let p = |c: &str| img.plane(&format!("{prefix}{c}")).expect("the frame has the layer");
+    let (r, g, b) = (p("R"), p("G"), p("B"));
+    (0..r.len())
+        .map(|i| 0.2126 * r[i] as f64 + 0.7152 * g[i] as f64 + 0.0722 * b[i] as f64)
+        .collect()
 }

@@ -2,20 +2,10 @@
 //! every light) against the plain path tracer (independent numbers, uniform wavelengths, one
 //! light per NEE): the same image in expectation, with less noise.
 
-use std::path::Path;
-
 use turbid_core::Image;
-use turbid_render::build::{Overrides, apply_overrides, build_scene, load_description};
 use turbid_render::integrator::{Integrator, IntegratorSettings};
 use turbid_render::render::{RenderOptions, render_with};
-
-fn luminance(img: &Image, prefix: &str) -> Vec<f64> {
-    let p = |c: &str| img.plane(&format!("{prefix}{c}")).unwrap();
-    let (r, g, b) = (p("R"), p("G"), p("B"));
-    (0..r.len())
-        .map(|i| 0.2126 * r[i] as f64 + 0.7152 * g[i] as f64 + 0.0722 * b[i] as f64)
-        .collect()
-}
+use turbid_render::testing::{default_scene, layer_luminance};
 
 /// The default scene (two spots beside the camera in coastal water) at 64 × 48 and 32 spp, two
 /// seeds by each estimator. Per 8 × 8 region and per layer (I, direct, backscatter, clean), the
@@ -25,17 +15,7 @@ fn luminance(img: &Image, prefix: &str) -> Vec<f64> {
 /// samplers (at 16 spp and 320 × 240 it is 26 % against 38 % in I).
 #[test]
 fn the_new_samplers_keep_the_mean_and_lower_the_noise() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/spot-seafloor.toml");
-    let mut desc = load_description(&path).unwrap();
-    apply_overrides(
-        &mut desc,
-        &Overrides {
-            resolution: Some([64, 48]),
-            spp: None,
-            seed: None,
-        },
-    );
-    let scene = build_scene(&desc, &path).unwrap();
+    let (desc, scene) = default_scene(64, 48);
     let settings = IntegratorSettings {
         max_depth: desc.render.max_depth,
         rr_depth: desc.render.rr_depth,
@@ -62,7 +42,7 @@ fn the_new_samplers_keep_the_mean_and_lower_the_noise() {
     let (w, h) = (64usize, 48usize);
     for prefix in ["", "direct.", "backscatter.", "clean."] {
         let stats = |pair: &[Image; 2]| {
-            let (a, b) = (luminance(&pair[0], prefix), luminance(&pair[1], prefix));
+            let (a, b) = (layer_luminance(&pair[0], prefix), layer_luminance(&pair[1], prefix));
             let mut regions = vec![(0.0f64, 0.0f64, 0usize); (w / 8) * (h / 8)];
             let (mut msd, mut mean) = (0.0, 0.0);
             for i in 0..w * h {

@@ -24,11 +24,34 @@ use std::path::{Path, PathBuf};
 
 use turbid_core::Image;
 use turbid_render::build::{build_scene, load_description};
-use turbid_render::integrator::IntegratorSettings;
+use turbid_render::integrator::{Estimator, IntegratorSettings};
 use turbid_render::render::{RenderOptions, render};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The integrator settings of a scene's `[render]` section, with `estimator`.
+fn settings(desc: &turbid_render::description::SceneDescription, estimator: Estimator) -> IntegratorSettings {
+    IntegratorSettings {
+        max_depth: desc.render.max_depth,
+        rr_depth: desc.render.rr_depth,
+        equiangular: desc.render.equiangular,
+        estimator,
+    }
+}
+
+/// The frame `scene` renders with `settings` at `spp` and `seed`.
+fn render_seed(scene: &turbid_render::scene::Scene, settings: IntegratorSettings, spp: u32, seed: u64) -> Image {
+    let options = RenderOptions {
+        spp,
+        seed,
+        threads: None,
+        integrator: settings,
+        progress: false,
+        target_noise: None,
+    };
+    render(scene, &options).unwrap().image
 }
 
 struct Comparison {
@@ -43,24 +66,11 @@ fn compare(name: &str, spp: u32) -> Comparison {
     let scene_path = repo().join(format!("tools/mitsuba/scenes/{name}.toml"));
     let desc = load_description(&scene_path).unwrap();
     let scene = build_scene(&desc, &scene_path).unwrap();
-    let settings = IntegratorSettings {
-        max_depth: desc.render.max_depth,
-        rr_depth: desc.render.rr_depth,
-        equiangular: desc.render.equiangular,
-        ..Default::default()
-    };
-    let run = |seed: u64| {
-        let options = RenderOptions {
-            spp: spp / 2,
-            seed,
-            threads: None,
-            integrator: settings,
-            progress: false,
-            target_noise: None,
-        };
-        render(&scene, &options).unwrap().image
-    };
-    let (a, b) = (run(11), run(12));
+    let settings = settings(&desc, Default::default());
+    let (a, b) = (
+        render_seed(&scene, settings, spp / 2, 11),
+        render_seed(&scene, settings, spp / 2, 12),
+    );
     let reference = Image::read_exr(&repo().join(format!("renderer/tests/data/mitsuba/{name}.exr"))).unwrap();
     let (w, h) = (a.width(), a.height());
     assert_eq!(
@@ -249,34 +259,17 @@ fn petzold_water_matches_mitsuba() {
 /// tracer).
 #[test]
 fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
-    use turbid_render::integrator::Estimator;
     for name in ["spot-multiple"] {
         let scene_path = repo().join(format!("tools/mitsuba/scenes/{name}.toml"));
         let desc = load_description(&scene_path).unwrap();
         let scene = build_scene(&desc, &scene_path).unwrap();
-        let settings = IntegratorSettings {
-            max_depth: desc.render.max_depth,
-            rr_depth: desc.render.rr_depth,
-            equiangular: desc.render.equiangular,
-            estimator: Estimator::Photons {
-                photons: 100_000,
-                radius: 0.1,
-                backscatter: true,
-            },
+        let photons = Estimator::Photons {
+            photons: 100_000,
+            radius: 0.1,
+            backscatter: true,
         };
-        let images: Vec<Image> = (21..25)
-            .map(|seed| {
-                let options = RenderOptions {
-                    spp: 64,
-                    seed,
-                    threads: None,
-                    integrator: settings,
-                    progress: false,
-                    target_noise: None,
-                };
-                render(&scene, &options).unwrap().image
-            })
-            .collect();
+        let settings = settings(&desc, photons);
+        let images: Vec<Image> = (21..25).map(|seed| render_seed(&scene, settings, 64, seed)).collect();
         let reference = Image::read_exr(&repo().join(format!("renderer/tests/data/mitsuba/{name}.exr"))).unwrap();
         let (w, h) = (reference.width(), reference.height());
         for ch in ["R", "G", "B"] {

@@ -5,35 +5,11 @@
 use std::path::Path;
 
 use turbid_core::Image;
-use turbid_render::build::{Overrides, apply_overrides, build_scene, load_description};
+use turbid_render::build::{build_scene, load_description};
 use turbid_render::description::SceneDescription;
 use turbid_render::integrator::{Estimator, IntegratorSettings};
 use turbid_render::render::{RenderOptions, render};
-use turbid_render::scene::Scene;
-
-fn luminance(img: &Image, prefix: &str) -> Vec<f64> {
-    let p = |c: &str| img.plane(&format!("{prefix}{c}")).unwrap();
-    let (r, g, b) = (p("R"), p("G"), p("B"));
-    (0..r.len())
-        .map(|i| 0.2126 * r[i] as f64 + 0.7152 * g[i] as f64 + 0.0722 * b[i] as f64)
-        .collect()
-}
-
-/// The default scene (two spots beside the camera in coastal water, `max_depth` 6) at `w` × `h`.
-fn default_scene(w: u32, h: u32) -> (SceneDescription, Scene) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/spot-seafloor.toml");
-    let mut desc = load_description(&path).unwrap();
-    apply_overrides(
-        &mut desc,
-        &Overrides {
-            resolution: Some([w, h]),
-            spp: None,
-            seed: None,
-        },
-    );
-    let scene = build_scene(&desc, &path).unwrap();
-    (desc, scene)
-}
+use turbid_render::testing::{default_scene, layer_luminance};
 
 fn options(
     desc: &SceneDescription,
@@ -97,7 +73,7 @@ fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
                 let per_seed: Vec<Vec<f64>> = images
                     .iter()
                     .map(|img| {
-                        let y = luminance(img, prefix);
+                        let y = layer_luminance(img, prefix);
                         let mut sums = vec![0.0; n_regions];
                         for (i, v) in y.iter().enumerate() {
                             sums[region(i)] += v / 256.0;
@@ -125,7 +101,7 @@ fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
             }
         }
         let rho = |a: &Image, b: &Image, prefix: &str| {
-            let (a, b) = (luminance(a, prefix), luminance(b, prefix));
+            let (a, b) = (layer_luminance(a, prefix), layer_luminance(b, prefix));
             let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
             let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
             msd.sqrt() / mean

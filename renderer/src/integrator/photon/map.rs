@@ -80,16 +80,6 @@ impl PhotonGrid {
         }
     }
 
-    /// Number of photons.
-    pub fn len(&self) -> usize {
-        self.photons.len()
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.photons.is_empty()
-    }
-
     /// The range of `photons` (and `points`) in cell `k`.
     #[inline]
     fn in_cell(&self, k: IVec3) -> std::ops::Range<usize> {

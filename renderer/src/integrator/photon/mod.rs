@@ -146,7 +146,8 @@ pub struct PhotonEstimate {
 pub struct PhotonMap {
     surface: PhotonGrid,
     water: Vec<map::Photon>,
-    water_radius: f32,
+    /// The kernel radius, metres.
+    radius: f32,
     /// Per emission spectrum, the channel weights of its nodes.
     weights: Vec<NodeWeights>,
     sigma_s: NodeSpectrum,
@@ -210,7 +211,7 @@ impl PhotonMap {
         Self {
             surface: PhotonGrid::new(traced.surface, radius, 2.0),
             water: traced.water,
-            water_radius: radius,
+            radius,
             weights: spectra.iter().map(|s| NodeWeights::new(response, s)).collect(),
             sigma_s,
             sigma_t,
@@ -219,11 +220,6 @@ impl PhotonMap {
             phase: scene.medium.phase.clone(),
             chromatic_phase: matches!(scene.medium.phase, PhaseFunction::WaterMixture(_)),
         }
-    }
-
-    /// Photons stored on surfaces and in the water.
-    pub fn len(&self) -> (usize, usize) {
-        (self.surface.len(), self.water.len())
     }
 
     /// J and D at a camera ray's first surface `h` (diffuse with reflectance `albedo`, whose
@@ -246,25 +242,9 @@ impl PhotonMap {
         (clean, direct)
     }
 
-    /// The water photons.
-    fn water_photons(&self) -> &[map::Photon] {
-        &self.water
-    }
-
-    /// The kernel radius of the water photons, metres.
-    fn water_radius(&self) -> f32 {
-        self.water_radius
-    }
-
     /// Where the camera's near field ends along a ray ([`NEAR_FIELD_RADII`]), metres.
     pub fn near_field(&self) -> f32 {
-        NEAR_FIELD_RADII * self.water_radius
-    }
-
-    /// The kernel at squared distance `d2` with squared radius `r2`.
-    #[inline]
-    fn kernel(&self, d2: f32, r2: f32) -> f32 {
-        map::kernel(d2, r2)
+        NEAR_FIELD_RADII * self.radius
     }
 
     /// What water photon `ph` sends back along rays near `o + t d` (unit `d`), before the

@@ -72,11 +72,6 @@ impl NodeSpectrum {
     pub fn transmittance(sigma_t: &NodeSpectrum, d: f32) -> Self {
         Self(std::array::from_fn(|g| crate::spectrum::exp(-sigma_t.0[g] * d)))
     }
-
-    /// Whether every value is finite.
-    pub fn is_finite(&self) -> bool {
-        self.0.iter().all(|v| v.is_finite())
-    }
 }
 
 impl std::ops::Mul for NodeSpectrum {

@@ -68,7 +68,7 @@ impl PixelRays {
 impl PhotonMap {
     /// B per pixel (in the response's channels) from this map's water photons.
     pub fn splat_backscatter(&self, scene: &Scene, rays: &PixelRays) -> Vec<Vec3> {
-        let photons = self.water_photons();
+        let photons = &self.water;
         let per_chunk = photons.len().div_ceil(CHUNKS).max(1);
         let buffers: Vec<Vec<Vec3>> = photons
             .par_chunks(per_chunk)
@@ -94,7 +94,7 @@ impl PhotonMap {
         let Some((pixel, depth)) = rays.project(scene, ph.p) else {
             return;
         };
-        let r = self.water_radius();
+        let r = self.radius;
         // Pixels whose rays may pass within r: a window of r's image size with a margin for lens
         // distortion (or every pixel, for a photon beside the camera).
         let (w, h) = (rays.width as i64, rays.height as i64);
@@ -131,7 +131,7 @@ impl PhotonMap {
                 if t >= near && t <= t_s && d2 < r2 {
                     let phase = self.phase_at_550(ph.dir, -d) / p_hat;
                     let c = (c0 - (t - t0) * c1) * phase;
-                    buffer[i] += c * self.kernel(d2.max(0.0), r2);
+                    buffer[i] += c * super::map::kernel(d2.max(0.0), r2);
                 }
             }
         }
