@@ -2,8 +2,10 @@
 //! `NAME.png` (the 8-bit image as the camera stores it) and `NAME.json` (every parameter needed to
 //! reproduce and to score the frame). The files are written under temporary names
 //! (`.NAME.PID.partial.EXT`) and renamed into place together once all are written, the sidecar
-//! last, so a failed or killed write never leaves a new EXR beside an old PNG and JSON;
-//! temporaries that a killed process left for `NAME` are removed first.
+//! last, so a failed write never leaves a new EXR beside an old PNG and JSON; temporaries that a
+//! killed process left for `NAME` are removed first. The sidecar records each image file's size
+//! and SHA-256 (`files`): a process killed between two renames leaves files that disagree with
+//! the sidecar, which [`verify_frame`] reports.
 
 use std::path::{Path, PathBuf};
 
@@ -11,6 +13,8 @@ use serde::Serialize;
 use turbid_core::camera::{Camera, Pose};
 use turbid_core::image::write_atomically;
 
+use crate::dataset::FileRecord;
+use crate::dataset::manifest::sha256_file;
 use crate::description::SceneDescription;
 use crate::error::RenderError;
 use crate::film::FRAME_CHANNELS;
@@ -50,6 +54,8 @@ pub struct FrameMetadata<'a> {
     pub sensor_noise: Option<turbid_core::sensor::NoiseParameters>,
     /// The full scene description as parsed.
     pub scene: &'a SceneDescription,
+    /// The image files written with this sidecar, with their sizes and SHA-256.
+    pub files: Vec<FileRecord>,
 }
 
 /// A pose in the sidecar.
@@ -132,7 +138,7 @@ pub fn write_frame(
         json: partial_path(dir, name, "json"),
     };
     let staged_jpg = partial_path(dir, name, "jpg");
-    let written = write_staged(&staged, &staged_jpg, frame, scene, desc, scene_file, options);
+    let written = write_staged(name, &staged, &staged_jpg, frame, scene, desc, scene_file, options);
     let renamed = written.and_then(|has_jpg| {
         let mut moves = vec![(&staged.exr, &paths.exr), (&staged.png, &paths.png)];
         if has_jpg {
@@ -167,32 +173,36 @@ fn process_alive(pid: u32) -> bool {
 }
 
 /// Removes `.NAME.PID.partial.*` and `.PID.NAME.*.tmp*` files that a process no longer running
-/// left in `dir`.
+/// left in `dir`, including the atomic writer's temporaries of staged files
+/// (`.PID..NAME.PID.partial.EXT.tmp.EXT`).
 fn remove_stale_partials(dir: &Path, name: &str) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let file = e.file_name().to_string_lossy().into_owned();
-        let Some(rest) = file.strip_prefix('.') else { continue };
-        let pid = if let Some(after) = rest.strip_prefix(name).and_then(|r| r.strip_prefix('.')) {
-            // `.NAME.PID.partial.EXT`
-            after
-                .split_once('.')
-                .filter(|(_, tail)| tail.starts_with("partial."))
-                .and_then(|(pid, _)| pid.parse::<u32>().ok())
-        } else {
-            // `.PID.NAME.EXT.tmp.EXT` (a single file written atomically)
-            rest.split_once('.')
-                .filter(|(_, tail)| tail.starts_with(&format!("{name}.")) && tail.contains(".tmp"))
-                .and_then(|(pid, _)| pid.parse::<u32>().ok())
-        };
-        if pid.is_some_and(|p| !process_alive(p)) {
+        if stale_owner(&file, name).is_some_and(|p| !process_alive(p)) {
             let _ = std::fs::remove_file(e.path());
         }
     }
 }
 
+/// The process id in a temporary file name of frame `name`, if `file` is one.
+fn stale_owner(file: &str, name: &str) -> Option<u32> {
+    let rest = file.strip_prefix('.')?;
+    if let Some(after) = rest.strip_prefix(name).and_then(|r| r.strip_prefix('.')) {
+        // `.NAME.PID.partial.EXT`
+        let (pid, tail) = after.split_once('.')?;
+        return tail.starts_with("partial.").then(|| pid.parse().ok()).flatten();
+    }
+    // `.PID.FILE.tmp.EXT`, a file written atomically, where FILE is `NAME.EXT` or a staged name.
+    let (pid, inner) = rest.split_once('.')?;
+    let pid = pid.parse().ok()?;
+    let ours = inner.contains(".tmp") && (inner.starts_with(&format!("{name}.")) || stale_owner(inner, name).is_some());
+    ours.then_some(pid)
+}
+
 /// Writes the frame's files under the `staged` names; returns whether a JPEG was written.
 fn write_staged(
+    name: &str,
     paths: &FramePaths,
     jpg: &Path,
     frame: &RenderedFrame,
@@ -244,6 +254,13 @@ fn write_staged(
         }
         None => beauty.write_png(&paths.png)?,
     }
+    let mut files = Vec::new();
+    for (staged, ext) in [(paths.exr.as_path(), "exr"), (paths.png.as_path(), "png"), (jpg, "jpg")] {
+        if ext == "jpg" && !has_jpg {
+            continue;
+        }
+        files.push(record_of(staged, &format!("{name}.{ext}"))?);
+    }
     let wavelengths: Vec<f32> = (0..)
         .map(|i| LAMBDA_MIN + 10.0 * i as f32)
         .take_while(|l| *l <= LAMBDA_MAX)
@@ -269,6 +286,7 @@ fn write_staged(
         sensor: scene.sensor.as_ref(),
         sensor_noise: noise,
         scene: desc,
+        files,
     };
     let json = serde_json::to_string_pretty(&meta).map_err(|e| RenderError::Syntax {
         path: paths.json.clone(),
@@ -281,4 +299,75 @@ fn write_staged(
         })
     })?;
     Ok(has_jpg)
+}
+
+/// The size and SHA-256 of the file at `path`, recorded under the name `name`.
+fn record_of(path: &Path, name: &str) -> Result<FileRecord, RenderError> {
+    let (sha256, bytes) = sha256_file(path).map_err(|e| match e {
+        crate::dataset::DatasetError::Io { path, source } => RenderError::Io { path, source },
+        other => RenderError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(other.to_string()),
+        },
+    })?;
+    Ok(FileRecord {
+        path: name.to_string(),
+        bytes,
+        sha256,
+    })
+}
+
+/// Checks that the files of frame `name` in `dir` are those its sidecar `NAME.json` lists (size
+/// and SHA-256). A mismatch means that a write was interrupted between two renames, or that a
+/// file was changed since; the error names the file.
+pub fn verify_frame(dir: &Path, name: &str) -> Result<(), RenderError> {
+    let json = dir.join(format!("{name}.json"));
+    let syntax = |message: String| RenderError::Syntax {
+        path: json.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&json).map_err(|e| RenderError::Io {
+        path: json.clone(),
+        source: e,
+    })?;
+    let sidecar: serde_json::Value = serde_json::from_str(&text).map_err(|e| syntax(e.to_string()))?;
+    let files: Vec<FileRecord> =
+        serde_json::from_value(sidecar["files"].clone()).map_err(|e| syntax(format!("key `files`: {e}")))?;
+    for f in files {
+        let path = dir.join(&f.path);
+        let found = record_of(&path, &f.path)?;
+        if found != f {
+            return Err(syntax(format!(
+                "`files`: {} has {} bytes, SHA-256 {}, but the sidecar lists {} bytes, {} \
+                 (an interrupted write or a changed file: render the frame again)",
+                path.display(),
+                found.bytes,
+                found.sha256,
+                f.bytes,
+                f.sha256
+            )));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stale_owner;
+
+    #[test]
+    fn temporaries_of_a_frame_are_recognised_and_others_are_not() {
+        for (file, owner) in [
+            (".s.17.partial.exr", Some(17)),
+            (".17.s.json.tmp.json", Some(17)),
+            (".17..s.17.partial.exr.tmp.exr", Some(17)),
+            (".17.s2.exr.tmp.exr", None),
+            (".s2.17.partial.exr", None),
+            (".17.other.exr.tmp.exr", None),
+            (".s.17.exr", None),
+            ("s.exr", None),
+        ] {
+            assert_eq!(stale_owner(file, "s"), owner, "{file}");
+        }
+    }
 }
