@@ -359,3 +359,84 @@ fn bad_input_gets_a_clear_error() {
     ]));
     assert!(e.contains(".png or .exr"), "{e}");
 }
+
+/// PSNR in dB of two 8-bit images of equal size.
+fn psnr8(a: &[u8], b: &[u8]) -> f64 {
+    let mse = a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
+        .sum::<f64>()
+        / a.len() as f64;
+    10.0 * (255.0f64.powi(2) / mse).log10()
+}
+
+fn read_rgb8(path: &Path) -> Vec<u8> {
+    image::open(path).unwrap().to_rgb8().into_raw()
+}
+
+/// A haze made by the formation model I = J·t + A·(1 − t) on the encoded values, as published
+/// dehazing benchmarks synthesise it: J is a smooth colour field with dark specks every 5 pixels
+/// (so the dark-channel prior holds in every 15 × 15 patch), t rises from 0.25 to 0.9 left to
+/// right. Working on the encoded values as stored (the default for a PNG), DCP undoes much of
+/// the haze; working on linearised values, where the model does not hold, much less. A plain
+/// NumPy DCP (`tools/enhance/plain_dcp.py`: the same steps, grey guide, exact guided filter)
+/// gains 8.8 dB encoded and 3.2 dB linear on this image; Turbid's defaults gain 7.7 and 2.8.
+#[test]
+fn dcp_works_on_encoded_values_by_default_and_on_linear_ones_when_asked() {
+    let (w, h) = (96usize, 72usize);
+    let a = [0.45f32, 0.75, 0.80];
+    let (mut clean, mut hazy) = (Vec::new(), Vec::new());
+    for y in 0..h {
+        for x in 0..w {
+            let t = 0.25 + 0.65 * x as f32 / (w - 1) as f32;
+            let speck = if x % 5 == 0 && y % 5 == 0 { 0.05 } else { 1.0 };
+            for c in 0..3 {
+                let phase = c as f32;
+                let j = (0.5 + 0.3 * (x as f32 / 9.0 + phase).sin() * (y as f32 / 7.0 - phase).cos()) * speck;
+                clean.push((j * 255.0).round() as u8);
+                hazy.push(((j * t + a[c] * (1.0 - t)) * 255.0).round() as u8);
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("hazy.png");
+    turbid_core::image::write_png_rgb8(&input, w, h, &hazy).unwrap();
+    let gain = |space: Option<&str>| {
+        let out = dir.path().join(format!("dcp-{}.png", space.unwrap_or("default")));
+        let mut args = vec![
+            "enhance",
+            "dcp",
+            input.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(s) = space {
+            args.extend(["--input-space", s]);
+        }
+        let stdout = ok(&turbid(&args));
+        let used: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+        (
+            psnr8(&read_rgb8(&out), &clean) - psnr8(&hazy, &clean),
+            used["input_space"].as_str().unwrap().to_string(),
+        )
+    };
+    let (default, space) = gain(None);
+    let (encoded, _) = gain(Some("encoded"));
+    let (linear, linear_name) = gain(Some("linear"));
+    eprintln!("DCP gain over the input: default {default:.2} dB, encoded {encoded:.2}, linear {linear:.2}");
+    assert_eq!((space.as_str(), linear_name.as_str()), ("encoded", "linear"));
+    assert_eq!(default, encoded);
+    assert!(encoded > 6.5, "DCP on encoded values gains {encoded:.2} dB");
+    assert!(encoded > linear + 3.0, "encoded {encoded:.2} dB, linear {linear:.2} dB");
+    let o = turbid(&[
+        "enhance",
+        "dcp",
+        input.to_str().unwrap(),
+        "--out",
+        "x.png",
+        "--input-space",
+        "srgb",
+    ]);
+    assert!(fails(&o).contains("encoded, linear"));
+}

@@ -45,7 +45,8 @@
 //! (exact minima, IEEE arithmetic without fused multiply-adds, sums in a fixed order), whatever
 //! the instruction set.
 //!
-//! Works on linear RGB (where the formation model holds). The transmission returned is the
+//! Works on the values it is given: linear RGB, where the formation model holds, or the encoded
+//! values of an 8-bit image ([`crate::InputSpace`]). The transmission returned is the
 //! refined one clamped to [0, 1]; the recovery uses max(t, t0).
 
 use rayon::prelude::*;
@@ -249,7 +250,7 @@ pub fn block_maxima(plane: &[f32], w: usize) -> Vec<f32> {
 /// If M is the `keep`-th largest block maximum, at least `keep` pixels are ≥ M (each of those
 /// blocks has its maximum), so the `keep`-th largest pixel is ≥ M and the whole top set lies
 /// among the pixels ≥ M, in blocks whose maximum is ≥ M: about `keep` blocks to scan instead of
-/// the image, and only their pixels ≥ M to rank (by value, then index, as [`veiling_light`]).
+/// the image, and only their pixels ≥ M to rank (by value, ties kept, as [`veiling_light`]).
 pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f32], top: f32) -> [f32; 3] {
     let n = dark.len();
     if n == 0 || w == 0 {
@@ -289,10 +290,9 @@ pub fn veiling_light_blocks(rgb: [&[f32]; 3], dark: &[f32], w: usize, bmax: &[f3
     let m = keep.min(cand.len());
     let mut best = (f32::NEG_INFINITY, usize::MAX);
     if m > 0 {
-        if m < cand.len() {
-            cand.select_nth_unstable(m - 1);
-        }
-        for &c in &cand[..m] {
+        // The m largest values and every pixel tied with the m-th (equal upper halves).
+        let last = *cand.select_nth_unstable(m - 1).1 >> 32;
+        for &c in cand.iter().filter(|&&c| c >> 32 <= last) {
             let i = (c & 0xffff_ffff) as usize;
             let v = rgb[0][i] + rgb[1][i] + rgb[2][i];
             if v > best.0 || (v == best.0 && i < best.1) {
@@ -318,12 +318,15 @@ fn order_value(k: u32) -> f32 {
 }
 
 /// He et al.'s veiling light: among the `top` fraction of pixels with the highest `dark`, the
-/// colour of the one with the highest intensity R+G+B (the same rule for every prior).
+/// colour of the one with the highest intensity R+G+B (the same rule for every prior). Pixels
+/// tied with the smallest value of that set belong to it too: the dark channel's minimum filter
+/// makes plateaus, and cutting one by pixel index made A depend on the raster order (on a
+/// synthetic haze, a 3.3 dB loss against the same rule with NumPy's order).
 ///
 /// Exact: a histogram of the top 16 bits of each value's order key finds the bin holding the
 /// boundary of the top set; every pixel above that bin is in the set, and the largest of the
-/// boundary bin's pixels (by value, then by lower index) complete it. Ties in R+G+B go to the
-/// lower index. NaN dark values are never chosen.
+/// boundary bin's pixels with their ties complete it. Ties in R+G+B go to the lower index. NaN
+/// dark values are never chosen.
 pub fn veiling_light(rgb: [&[f32]; 3], dark: &[f32], top: f32) -> [f32; 3] {
     let n = dark.len();
     if n == 0 {
@@ -396,13 +399,12 @@ pub fn veiling_light(rgb: [&[f32]; 3], dark: &[f32], top: f32) -> [f32; 3] {
     let m = keep.saturating_sub(above).min(boundary.len());
     let mut best = best_above;
     if m > 0 {
-        // The m largest of the boundary bin: by value descending, then index ascending.
-        let order = |a: &(f32, usize), b: &(f32, usize)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
-        if m < boundary.len() {
-            boundary.select_nth_unstable_by(m - 1, order);
-        }
-        for &(_, i) in &boundary[..m] {
-            best = better(best, (intensity(i), i));
+        // The m largest of the boundary bin and every pixel tied with the m-th.
+        let theta = *boundary.select_nth_unstable_by(m - 1, |a, b| b.0.total_cmp(&a.0)).1;
+        for &(v, i) in &boundary {
+            if v.total_cmp(&theta.0).is_ge() {
+                best = better(best, (intensity(i), i));
+            }
         }
     }
     let i = if best.1 == usize::MAX { 0 } else { best.1 };
@@ -416,7 +418,12 @@ pub fn veiling_light_naive(rgb: [&[f32]; 3], dark: &[f32], top: f32) -> [f32; 3]
     let mut idx: Vec<usize> = (0..n).filter(|&i| !dark[i].is_nan()).collect();
     idx.sort_by(|&a, &b| dark[b].total_cmp(&dark[a]).then(a.cmp(&b)));
     let mut best = (f32::NEG_INFINITY, usize::MAX);
-    for &i in idx.iter().take(keep) {
+    // The top set, with every pixel tied with its smallest member.
+    let theta = idx.get(keep.min(idx.len()).wrapping_sub(1)).map(|&i| dark[i]);
+    for &i in idx
+        .iter()
+        .take_while(|&&i| theta.is_some_and(|t| dark[i].total_cmp(&t).is_ge()))
+    {
         let v = rgb[0][i] + rgb[1][i] + rgb[2][i];
         if v > best.0 || (v == best.0 && i < best.1) {
             best = (v, i);
@@ -844,6 +851,31 @@ mod tests {
                 veiling_light_naive(planes, &dark, top),
                 "n={n} top={top}"
             );
+        }
+    }
+
+    /// A plateau of the dark channel wider than the top set: every pixel of it is a candidate,
+    /// so A is the brightest of them, not the brightest of the first few by pixel index.
+    #[test]
+    fn veiling_light_takes_every_pixel_tied_at_the_top() {
+        let (w, h) = (100usize, 10usize);
+        let n = w * h;
+        let mut dark = vec![0.1f32; n];
+        let mut rgb = vec![vec![0.5f32; n]; 3];
+        for i in 0..40 {
+            dark[500 + i] = 0.8; // a plateau of 40 pixels; the top 0.1 % keeps 1
+        }
+        for c in &mut rgb {
+            c[530] = 0.9;
+        }
+        let planes = [rgb[0].as_slice(), rgb[1].as_slice(), rgb[2].as_slice()];
+        let bmax = block_maxima(&dark, w);
+        for a in [
+            veiling_light(planes, &dark, 0.001),
+            veiling_light_naive(planes, &dark, 0.001),
+            veiling_light_blocks(planes, &dark, w, &bmax, 0.001),
+        ] {
+            assert_eq!(a, [0.9; 3]);
         }
     }
 

@@ -11,7 +11,9 @@
 //! # Conventions
 //! Images are linear RGB [`turbid_core::Image`]s with planes `R`, `G`, `B` (other planes are
 //! ignored). Every default parameter is the paper's; each module's doc states it with the paper,
-//! and says where a value is ours because the paper fixes none.
+//! and says where a value is ours because the paper fixes none. An algorithm works on the
+//! values it is given; [`InputSpace`] maps a linear image to the sRGB-encoded values the
+//! published implementations take, and back.
 //!
 //! # Estimates each algorithm returns ([`Output`] fields besides `images`)
 //! | algorithm | estimates |
@@ -48,6 +50,7 @@ pub mod error;
 pub mod fit;
 pub mod fusion;
 pub mod guided_filter;
+pub mod input_space;
 pub mod min_filter;
 pub mod params;
 pub mod pyramid;
@@ -61,5 +64,6 @@ pub mod util;
 pub mod white_balance;
 
 pub use error::{EnhanceError, Result};
+pub use input_space::InputSpace;
 pub use params::{ParamSpec, Params};
 pub use registry::{Algorithm, Input, Output};

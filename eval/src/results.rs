@@ -256,6 +256,14 @@ pub struct BenchResults {
     pub showcase: Vec<ShowcaseFrame>,
     /// The plots the report shows (SVG paths relative to the output folder), with a title.
     pub plots: Vec<(String, String)>,
+    /// The values the enhancement algorithms worked on: `linear` (radiance) or `encoded`
+    /// (sRGB values); their outputs are scored in linear values either way.
+    #[serde(default = "linear")]
+    pub input_space: String,
+}
+
+fn linear() -> String {
+    "linear".into()
 }
 
 impl BenchResults {

@@ -78,6 +78,11 @@ pub struct BenchArgs {
     /// Threads (default: one per core).
     #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
+    /// The values the enhancement algorithms of a suite work on: `linear` (radiance, where the
+    /// formation model holds) or `encoded` (sRGB values, as published implementations take
+    /// 8-bit images). Outputs are scored in linear values either way.
+    #[arg(long, value_name = "encoded|linear", default_value = "linear")]
+    pub input_space: turbid_enhance::InputSpace,
     /// Write the figures as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -288,6 +293,7 @@ fn run_suite(suite: &str, args: &BenchArgs) -> anyhow::Result<()> {
         out: args.out.clone(),
         threads: args.threads,
         progress: true,
+        input_space: args.input_space,
     };
     let results = run_with_threads(args.threads, || turbid_eval::runner::run_bench(&options))??;
     print!("{}", turbid_eval::report::terminal_summary(&results));

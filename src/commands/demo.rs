@@ -38,6 +38,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         out: args.out.clone(),
         threads: args.threads,
         progress: true,
+        input_space: turbid_enhance::InputSpace::Linear,
     };
     let results = super::bench::run_with_threads(args.threads, || run_bench(&options))??;
     print!("{}", turbid_eval::report::terminal_summary(&results));

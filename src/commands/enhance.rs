@@ -17,6 +17,14 @@
 //! one row-major 3×3 per frame, mapping that frame's pixel coordinates (x right, y down, pixel
 //! centres at i + 0.5) to a common reference plane. Without it, translations are estimated.
 //!
+//! `--input-space encoded|linear` says which values the algorithm works on. The default is
+//! `encoded` for PNG and JPEG inputs, the 8-bit values as stored, because the published
+//! implementations of DCP, UDCP, CLAHE and grey world work on those and chose their default
+//! parameters on them; and `linear` for EXR inputs, which hold radiance and no encoding. In
+//! `encoded`, a linear EXR is sRGB-encoded (clipped to [0, 1]) first; either way the output is
+//! converted back, so a PNG output holds the same 8-bit values the algorithm produced. The
+//! estimates (transmission, backscatter, veiling light) are in the working values.
+//!
 //! Inputs must be finite: a NaN or an infinity in R, G or B (or a NaN in a range map) is refused
 //! with the file, channel and pixel, not repaired, since every algorithm spreads it over the
 //! image. No output may replace an input, and no two outputs may share a path (two inputs of
@@ -26,7 +34,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use turbid_core::Image;
-use turbid_enhance::{Algorithm, Input, Output, Params};
+use turbid_enhance::{Algorithm, Input, InputSpace, Output, Params};
 
 /// Arguments of `turbid enhance`.
 #[derive(clap::Args)]
@@ -50,6 +58,11 @@ pub struct EnhanceArgs {
     /// estimated by coarse-to-fine block matching.
     #[arg(long)]
     pub homographies: Option<PathBuf>,
+    /// The values the algorithm works on: `encoded` (sRGB values / 255, as published
+    /// implementations take them) or `linear` (radiance). Default: `encoded` for PNG and JPEG
+    /// inputs, `linear` for EXR.
+    #[arg(long, value_name = "encoded|linear")]
+    pub input_space: Option<InputSpace>,
     /// Lists the algorithms with their parameters and defaults.
     #[arg(long)]
     pub list: bool,
@@ -353,13 +366,24 @@ pub fn run(args: &EnhanceArgs) -> anyhow::Result<()> {
         (None, false) => None,
     };
     let homs = args.homographies.as_ref().map(|p| read_homographies(p)).transpose()?;
-    let rgb_frames: Vec<Image> = frames.iter().map(|f| f.rgb_layer("")).collect::<Result<_, _>>()?;
+    let space = args.input_space.unwrap_or(if is_exr(&files[0]) {
+        InputSpace::Linear
+    } else {
+        InputSpace::Encoded
+    });
+    let rgb_frames: Vec<Image> = frames
+        .iter()
+        .map(|f| f.rgb_layer("").map(|rgb| space.to_working(&rgb)))
+        .collect::<Result<_, _>>()?;
     let input = Input {
         frames: &rgb_frames,
         range: range.as_deref(),
         homographies: homs.as_deref(),
     };
-    let out = algo.run(&input, &params)?;
+    let mut out = algo.run(&input, &params)?;
+    for img in &mut out.images {
+        *img = space.to_linear(img);
+    }
     if algo.is_sequence() {
         std::fs::create_dir_all(out_path).with_context(|| format!("cannot create {}", out_path.display()))?;
         for (k, (img, (dst, _))) in out.images.iter().zip(&outputs).enumerate() {
@@ -370,6 +394,7 @@ pub fn run(args: &EnhanceArgs) -> anyhow::Result<()> {
     }
     let mut summary = serde_json::Map::new();
     summary.insert("algorithm".into(), algo.name().into());
+    summary.insert("input_space".into(), space.name().into());
     if let Some(a) = out.veiling_light {
         summary.insert("veiling_light".into(), serde_json::json!(a));
     }

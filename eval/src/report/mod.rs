@@ -284,6 +284,18 @@ fn md_table(t: &Table) -> String {
     s
 }
 
+/// Which values the algorithms worked on, for the report's first paragraph.
+fn input_space_sentence(space: &str) -> String {
+    match space {
+        "encoded" => "The algorithms worked on sRGB-encoded values, as their published implementations \
+                      take 8-bit images; their outputs were decoded to linear before scoring."
+            .into(),
+        _ => "The algorithms worked on linear radiance (the EXR's I), where the formation model \
+              I = J·t + A·(1 − t) holds; `--input-space encoded` gives them sRGB values instead."
+            .into(),
+    }
+}
+
 /// `report.md`.
 pub fn markdown(results: &BenchResults) -> String {
     let mut s = String::new();
@@ -291,7 +303,8 @@ pub fn markdown(results: &BenchResults) -> String {
     let _ = writeln!(
         s,
         "Scores against exact ground truth (mean over frames; ↑ higher is better, ↓ lower). \
-         `input` is the degraded image itself. Open `report.html` for image grids and sortable tables.\n"
+         `input` is the degraded image itself. {} Open `report.html` for image grids and sortable tables.\n",
+        input_space_sentence(&results.input_space)
     );
     for (title, t) in headline_tables(results) {
         let _ = writeln!(s, "## {title}\n\n{}", md_table(&t));
@@ -402,8 +415,9 @@ pub fn html(results: &BenchResults) -> String {
          <title>Turbid benchmark: {suite}</title><style>{STYLE}</style></head><body>\n\
          <h1>Turbid benchmark: suite <code>{suite}</code></h1>\n<p class=\"muted\">Scores against exact ground truth, \
          mean over frames; ↑ higher is better, ↓ lower. <code>input</code> is the degraded image itself. \
-         Click a column to sort.</p>\n",
-        suite = esc(&results.suite)
+         {space} Click a column to sort.</p>\n",
+        suite = esc(&results.suite),
+        space = esc(&input_space_sentence(&results.input_space))
     );
     for (title, t) in headline_tables(results) {
         let _ = write!(s, "<h2>{}</h2>\n{}", esc(&title), html_table(&t));

@@ -21,7 +21,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use turbid_core::Image;
-use turbid_enhance::{Algorithm, Input, Output, Params};
+use turbid_enhance::{Algorithm, Input, InputSpace, Output, Params};
 
 use super::RunError;
 use super::datasets::{Frame, Prepared, read_frame};
@@ -230,13 +230,15 @@ fn showcase_indices(frames: &[(usize, String)], max: usize) -> Vec<usize> {
     out
 }
 
-/// Runs every single-image algorithm of `algorithms` on every frame of an enhancement dataset;
+/// Runs every single-image algorithm of `algorithms` on every frame of an enhancement dataset,
+/// on the frame's values in `space`, and scores its output converted back to linear values;
 /// writes the showcase frames' images under `out/images/`.
 pub fn run_single(
     ds: &Prepared,
     algorithms: &[Algorithm],
     out: &Path,
     showcase_max: usize,
+    space: InputSpace,
 ) -> Result<Scored, RunError> {
     let mut s = Scored::default();
     let waters: Vec<(usize, String)> = ds
@@ -271,7 +273,7 @@ pub fn run_single(
         );
         s.records.push(record(&frame, &ds.name, INPUT, 0.0, metrics));
         for &a in algorithms.iter().filter(|a| !a.is_sequence()) {
-            let frames = [frame.image.clone()];
+            let frames = [space.to_working(&frame.image)];
             let input = Input {
                 frames: &frames,
                 range: Some(&frame.range),
@@ -281,7 +283,10 @@ pub fn run_single(
             let result = a.run(&input, &Params::new());
             let secs = t0.elapsed().as_secs_f64();
             *s.seconds.entry(a.name().into()).or_insert(0.0) += secs;
-            match result {
+            match result.map(|mut o| {
+                o.images.iter_mut().for_each(|img| *img = space.to_linear(img));
+                o
+            }) {
                 Ok(o) => {
                     let what = format!("{}/{}", frame.name, a.name());
                     let metrics = score(&frame, o.image(), Some(&o), &mut s.failures, &what);

@@ -110,6 +110,8 @@ pub struct BenchOptions {
     pub threads: Option<usize>,
     /// Progress bars and messages on stderr.
     pub progress: bool,
+    /// The values the enhancement algorithms work on.
+    pub input_space: turbid_enhance::InputSpace,
 }
 
 /// The selected enhancement algorithms and calibration methods.
@@ -184,13 +186,14 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
     let render_s = t_render.elapsed().as_secs_f64();
 
     let mut results = empty_results(options.suite.name(), environment, &prepared.iter().collect::<Vec<_>>());
+    results.input_space = options.input_space.name().into();
 
     let t_enh = Instant::now();
     for p in prepared.iter().filter(|p| p.role != Role::Calibration) {
         say(options.progress, &format!("enhancement on {}", p.name));
         let scored = match p.role {
             Role::Sequence => enhancement::run_sequence(p, &algorithms, out)?,
-            _ => enhancement::run_single(p, &algorithms, out, 4)?,
+            _ => enhancement::run_single(p, &algorithms, out, 4, options.input_space)?,
         };
         add_scored(&mut results, scored);
     }
@@ -274,6 +277,7 @@ pub(crate) fn empty_results(
         failures: Vec::new(),
         showcase: Vec::new(),
         plots: Vec::new(),
+        input_space: "linear".into(),
     }
 }
 

@@ -280,7 +280,9 @@ pub fn run_score(options: &ScoreOptions) -> Result<ScoreReport, RunError> {
             .collect();
         let scored = match (options.layout, sequence) {
             (Layout::Turbid, true) => enhancement::run_sequence(&prepared, &algorithms, out)?,
-            (Layout::Turbid, false) => enhancement::run_single(&prepared, &algorithms, out, 4)?,
+            (Layout::Turbid, false) => {
+                enhancement::run_single(&prepared, &algorithms, out, 4, turbid_enhance::InputSpace::Linear)?
+            }
             (Layout::Paired, _) => run_paired_builtin(&prepared, &frames, &algorithms),
         };
         super::add_scored(&mut results, scored);
