@@ -230,6 +230,28 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
     assert!(scored("colorchecker-ranges", "checker_ciede2000_d65"));
     assert!(scored("colorchecker-ranges", "checker_grey_angular_error"));
     assert!(scored("flicker-seq", "psnr_flicker_free"));
+    // The formation model inverted with the true layers recovers J on every frame (≥ 40 dB),
+    // and every frame of the enhancement sets carries its visibility in (0, 1].
+    for ds in ["enhance-small", "colorchecker-ranges"] {
+        let frames: Vec<_> = records.iter().filter(|r| r["dataset"] == ds).collect();
+        let oracle: Vec<f64> = frames
+            .iter()
+            .filter(|r| r["algorithm"] == "oracle")
+            .map(|r| r["metrics"]["psnr"].as_f64().unwrap_or(f64::NAN))
+            .collect();
+        assert!(
+            !oracle.is_empty() && oracle.iter().all(|p| *p >= 40.0),
+            "{ds}: oracle {oracle:?}"
+        );
+        assert!(
+            frames
+                .iter()
+                .all(|r| r["visibility"].as_f64().is_some_and(|v| v > 0.0 && v <= 1.0)),
+            "{ds}: visibility"
+        );
+    }
+    let plots = results["plots"].to_string();
+    assert!(plots.contains("enhance-small-psnr-gain-vs-visibility.svg"), "{plots}");
     let algorithms: Vec<&str> = results["enhancement"]
         .as_array()
         .expect("records")

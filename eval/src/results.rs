@@ -91,6 +91,11 @@ pub struct EnhancementRecord {
     pub seconds: f64,
     /// Metric name → value.
     pub metrics: BTreeMap<String, f64>,
+    /// The frame's visibility: the fraction of the luminance reaching the camera over its
+    /// surface pixels that is the scene's direct signal, ΣY(D) / ΣY(I) (1 in clear water, 0
+    /// when backscatter is all there is); absent without surface pixels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visibility: Option<f64>,
 }
 
 /// The mean of one metric over a group of frames.
@@ -402,6 +407,7 @@ mod tests {
             algorithm: "dcp".into(),
             seconds: 0.0,
             metrics: [("psnr".to_string(), psnr)].into_iter().collect(),
+            visibility: None,
         }
     }
 

@@ -138,6 +138,9 @@ fn too_small_missing_channels_and_bad_parameters() {
 fn registry_evaluates_each_metric_from_its_inputs() {
     let a = grey(16, 16, 0.5);
     let b = grey(16, 16, 0.25);
+    // Not proportional to `a` (an exposure would make it exact: infinite PSNR).
+    let mut rho = grey(16, 16, 0.25);
+    rho.plane_at_mut(0)[0] = 0.9;
     let patches = [PatchRect {
         x: 2,
         y: 2,
@@ -167,6 +170,7 @@ fn registry_evaluates_each_metric_from_its_inputs() {
         mask: None,
         chart: Some(&chart),
         patches: Some(&patches),
+        reflectance: Some(&rho),
     };
     for m in Metric::ALL {
         let v = m.evaluate(&inputs).unwrap_or_else(|e| panic!("{}: {e}", m.name()));

@@ -5,7 +5,8 @@
 //! linear sRGB per pixel — or, with a sensor's measured sensitivities, into that camera's raw RGB
 //! ([`SpectralResponse`]). Channels: `R,G,B` = I = D + B; `direct.*` = D; `backscatter.*` = B;
 //! `clean.*` = J; `transmission.*` = D/J per channel (the effective wideband transmittance;
-//! where J = 0, the transmittance of an equal-energy spectrum); `albedo.*`; `normal.X,Y,Z`;
+//! where J ≈ 0, the transmittance of an equal-energy spectrum, with D set to J·t and the rest
+//! of it counted in B, so that D = J·t holds everywhere); `albedo.*`; `normal.X,Y,Z`;
 //! `Z` = range along the camera ray to the first surface (∞ where none). Albedo, normal and
 //! range are those of the ray through the pixel centre, so they are exact, not blended.
 
@@ -216,21 +217,32 @@ impl PixelAccumulator {
         let rgb = |v: Vec3| response.to_rgb(v / n);
         // The photon estimates are the mean over the samples that gathered one.
         let g = n / self.gathers.max(1) as f32;
-        let (d, b, j) = (
+        let (mut d, mut b, j) = (
             rgb(self.direct + self.photon_direct * g),
             rgb(self.backscatter + self.photon_backscatter * g),
             rgb(self.clean + self.photon_clean * g),
         );
         let t_eq = rgb(self.transmittance) / rgb(self.white);
-        // D/J per channel where J carries signal in that channel; where it does not (J = 0, or a
-        // channel of an out-of-gamut colour near zero) the equal-energy transmittance.
+        // D/J per channel where J carries signal in that channel, of either sign (a channel of
+        // an out-of-gamut colour is negative), so that D = J·t holds; where it does not (J = 0,
+        // or a channel near zero) the equal-energy transmittance.
         let floor = 1e-3 * j.max_element().max(0.0) + 1e-12;
-        let ratio = |d: f32, j: f32, eq: f32| if j > floor { d / j } else { eq };
+        let ratio = |d: f32, j: f32, eq: f32| if j.abs() > floor { d / j } else { eq };
         let transmission = Vec3::new(
             ratio(d.x, j.x, t_eq.x),
             ratio(d.y, j.y, t_eq.y),
             ratio(d.z, j.z, t_eq.z),
         );
+        // Where t is the equal-energy transmittance, D's part that J·t does not explain is noise
+        // (samples of opposite sign cancelling in J); it moves to B, so that D = J·t and
+        // I = D + B hold in every channel and inverting the formation model gives J back.
+        for c in 0..3 {
+            if j[c].abs() <= floor {
+                let explained = j[c] * transmission[c];
+                b[c] += d[c] - explained;
+                d[c] = explained;
+            }
+        }
         let (albedo, normal, range) = match self.centre {
             Some(h) => (h.albedo, h.normal, h.range),
             None => (Vec3::ZERO, Vec3::ZERO, f32::INFINITY),

@@ -10,6 +10,7 @@
 //! | [`backscatter`] | relative L2 error of backscatter / veiling light | — |
 //! | [`uiqm`] | UIQM (paper and FUnIE-GAN variants) | Panetta, Gao, Agaian 2016 |
 //! | [`uciqe`] | UCIQE (paper and JOU-UIP variants) | Yang & Sowmya 2015 |
+//! | [`reflectance`] | PSNR and ΔE00 against the reflectance ρ after one exposure scalar | — |
 //! | [`calibration`] | reprojection RMS, parameter errors, ray angle, multi-depth re-projection | issue 6 |
 
 pub mod angular;
@@ -19,6 +20,7 @@ pub mod checker;
 pub mod ciede2000;
 pub mod color;
 pub mod psnr;
+pub mod reflectance;
 mod registry;
 pub mod ssim;
 pub mod transmission;

@@ -8,6 +8,7 @@ use super::angular::{angular_error_deg, mean_angular_error_map_deg};
 use super::backscatter::{backscatter_relative_l2, veiling_light_relative_error};
 use super::ciede2000::{PatchRect, mean_ciede2000, patch_ciede2000};
 use super::psnr::psnr;
+use super::reflectance::exposed_surface_pixels;
 use super::ssim::{SsimParams, ssim};
 use super::transmission::transmission_rmse;
 use super::uciqe::{UciqeVariant, uciqe};
@@ -79,6 +80,9 @@ pub struct MetricInputs<'a> {
     pub chart: Option<&'a super::checker::ChartPatches>,
     /// Colour-checker patches in `image` and `reference` for [`Metric::CheckerCiede2000`].
     pub patches: Option<&'a [PatchRect]>,
+    /// The surface's reflectance under a white, uniform illuminant (the `albedo` layer), for
+    /// [`Metric::ReflectancePsnr`] and [`Metric::ReflectanceCiede2000`].
+    pub reflectance: Option<&'a Image>,
 }
 
 /// Every metric Turbid scores, by the name reports and the regression gate use.
@@ -94,6 +98,12 @@ pub enum Metric {
     Ssim,
     /// `ciede2000`: mean ΔE00 over the pixels of `image` vs `reference`.
     Ciede2000,
+    /// `psnr_reflectance`: PSNR in dB, sRGB-encoded, data range 1, of `image` times one
+    /// least-squares exposure vs `reflectance` over the `mask` pixels (all without a mask;
+    /// [`super::reflectance`]).
+    ReflectancePsnr,
+    /// `ciede2000_reflectance`: mean ΔE00 of the same pixels.
+    ReflectanceCiede2000,
     /// `checker_ciede2000`: mean over `patches` of the patch ΔE00 of `image` vs `reference`.
     CheckerCiede2000,
     /// `checker_ciede2000_d65`: mean ΔE00 of the chart's patches against their D65 reference
@@ -119,11 +129,13 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order reports list them.
-    pub const ALL: [Metric; 16] = [
+    pub const ALL: [Metric; 18] = [
         Metric::Psnr,
         Metric::FlickerFreePsnr,
         Metric::Ssim,
         Metric::Ciede2000,
+        Metric::ReflectancePsnr,
+        Metric::ReflectanceCiede2000,
         Metric::CheckerCiede2000,
         Metric::CheckerCiede2000D65,
         Metric::CheckerGreyAngularError,
@@ -145,6 +157,8 @@ impl Metric {
             Metric::FlickerFreePsnr => "psnr_flicker_free",
             Metric::Ssim => "ssim",
             Metric::Ciede2000 => "ciede2000",
+            Metric::ReflectancePsnr => "psnr_reflectance",
+            Metric::ReflectanceCiede2000 => "ciede2000_reflectance",
             Metric::CheckerCiede2000 => "checker_ciede2000",
             Metric::CheckerCiede2000D65 => "checker_ciede2000_d65",
             Metric::CheckerGreyAngularError => "checker_grey_angular_error",
@@ -168,9 +182,12 @@ impl Metric {
     /// Whether higher or lower is better.
     pub fn direction(self) -> Direction {
         match self {
-            Metric::Psnr | Metric::FlickerFreePsnr | Metric::Ssim | Metric::Uiqm(_) | Metric::Uciqe(_) => {
-                Direction::HigherIsBetter
-            }
+            Metric::Psnr
+            | Metric::FlickerFreePsnr
+            | Metric::ReflectancePsnr
+            | Metric::Ssim
+            | Metric::Uiqm(_)
+            | Metric::Uciqe(_) => Direction::HigherIsBetter,
             _ => Direction::LowerIsBetter,
         }
     }
@@ -178,10 +195,26 @@ impl Metric {
     /// The unit of the value (`"dB"`, `"deg"`, `""` for unitless).
     pub fn unit(self) -> &'static str {
         match self {
-            Metric::Psnr | Metric::FlickerFreePsnr => "dB",
+            Metric::Psnr | Metric::FlickerFreePsnr | Metric::ReflectancePsnr => "dB",
             Metric::AngularError | Metric::AngularErrorMap | Metric::CheckerGreyAngularError => "deg",
-            Metric::Ciede2000 | Metric::CheckerCiede2000 | Metric::CheckerCiede2000D65 => "ΔE00",
+            Metric::Ciede2000
+            | Metric::ReflectanceCiede2000
+            | Metric::CheckerCiede2000
+            | Metric::CheckerCiede2000D65 => "ΔE00",
             _ => "",
+        }
+    }
+
+    /// What a full-reference metric compares against, as the report's column titles say it:
+    /// `J` (the clean layer), `ρ` (the reflectance), `flicker-free`, `chart`; `None` for the
+    /// no-reference metrics and the estimate errors.
+    pub fn reference(self) -> Option<&'static str> {
+        match self {
+            Metric::Psnr | Metric::Ssim | Metric::Ciede2000 => Some("J"),
+            Metric::ReflectancePsnr | Metric::ReflectanceCiede2000 => Some("ρ"),
+            Metric::FlickerFreePsnr => Some("flicker-free"),
+            Metric::CheckerCiede2000 | Metric::CheckerCiede2000D65 | Metric::CheckerGreyAngularError => Some("chart"),
+            _ => None,
         }
     }
 
@@ -226,6 +259,20 @@ impl Metric {
             )?
             .mean),
             Metric::Ciede2000 => mean_ciede2000(need(inputs.image, "image")?, need(inputs.reference, "reference")?),
+            Metric::ReflectancePsnr | Metric::ReflectanceCiede2000 => {
+                let image = need(inputs.image, "image")?;
+                let all = vec![true; image.pixel_count()];
+                let (a, b) = exposed_surface_pixels(
+                    image,
+                    need(inputs.reflectance, "reflectance")?,
+                    inputs.mask.unwrap_or(&all),
+                )?;
+                if self == Metric::ReflectancePsnr {
+                    psnr(&a, &b, Encoding::Srgb, 1.0)
+                } else {
+                    mean_ciede2000(&a, &b)
+                }
+            }
             Metric::CheckerCiede2000D65 | Metric::CheckerGreyAngularError => {
                 let chart = inputs.chart.ok_or(EvalError::MissingInput {
                     metric: self.name().into(),

@@ -33,7 +33,13 @@ fn num(v: Option<f64>, digits: usize) -> (String, Option<f64>) {
 
 fn digits_of(metric: &str) -> usize {
     match metric {
-        "psnr" | "ciede2000" | "angular_error" | "angular_error_map" => 2,
+        "psnr"
+        | "ciede2000"
+        | "psnr_reflectance"
+        | "ciede2000_reflectance"
+        | "psnr_flicker_free"
+        | "angular_error"
+        | "angular_error_map" => 2,
         _ => 4,
     }
 }
@@ -46,10 +52,11 @@ fn metric_title(name: &str) -> String {
             } else {
                 "↓"
             };
+            let against = m.reference().map(|r| format!(" vs {r}")).unwrap_or_default();
             if m.unit().is_empty() {
-                format!("{name} {arrow}")
+                format!("{name}{against} {arrow}")
             } else {
-                format!("{name} ({}) {arrow}", m.unit())
+                format!("{name}{against} ({}) {arrow}", m.unit())
             }
         }
         None => name.to_string(),
@@ -302,8 +309,12 @@ pub fn markdown(results: &BenchResults) -> String {
     let _ = writeln!(s, "# Turbid benchmark: suite `{}`\n", results.suite);
     let _ = writeln!(
         s,
-        "Scores against exact ground truth (mean over frames; ↑ higher is better, ↓ lower). \
-         `input` is the degraded image itself. {} Open `report.html` for image grids and sortable tables.\n",
+        "Scores against exact ground truth (mean over frames; ↑ higher is better, ↓ lower). Each column \
+         names its reference: `vs J`, the clean layer (what dehazing restores), or `vs ρ`, the reflectance \
+         under a white, uniform illuminant after one exposure scalar (what colour restoration aims at). \
+         `input` is the degraded image itself; `oracle` inverts the formation model with the true \
+         transmission and backscatter, Ĵ = (I − B) / t, a check of the truth layers and the metrics \
+         (below 40 dB PSNR on a frame it is listed as a failure). {} Open `report.html` for image grids and sortable tables.\n",
         input_space_sentence(&results.input_space)
     );
     for (title, t) in headline_tables(results) {
@@ -413,9 +424,13 @@ pub fn html(results: &BenchResults) -> String {
         s,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><link rel=\"icon\" href=\"data:,\">\
          <title>Turbid benchmark: {suite}</title><style>{STYLE}</style></head><body>\n\
-         <h1>Turbid benchmark: suite <code>{suite}</code></h1>\n<p class=\"muted\">Scores against exact ground truth, \
-         mean over frames; ↑ higher is better, ↓ lower. <code>input</code> is the degraded image itself. \
-         {space} Click a column to sort.</p>\n",
+         <h1>Turbid benchmark: suite <code>{suite}</code></h1>\n<p class=\"muted\">Scores against exact ground truth (each column names its reference: vs J, the clean layer, \
+         what dehazing restores; vs ρ, the reflectance under a white, uniform illuminant after one exposure scalar, \
+         what colour restoration aims at), \
+         mean over frames; ↑ higher is better, ↓ lower. <code>input</code> is the degraded image itself; \
+         <code>oracle</code> inverts the formation model with the true transmission and backscatter, \
+         Ĵ = (I − B) / t, a check of the truth layers and the metrics (below 40 dB PSNR on a frame it \
+         is listed as a failure). {space} Click a column to sort.</p>\n",
         suite = esc(&results.suite),
         space = esc(&input_space_sentence(&results.input_space))
     );

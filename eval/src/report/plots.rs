@@ -47,6 +47,8 @@ struct LinePlot<'a> {
     series: Series,
     x_names: Option<Vec<String>>,
     log: bool,
+    /// Points only, no lines (a scatter of frames).
+    scatter: bool,
 }
 
 fn draw(p: &LinePlot, path: &Path) -> Result<(), RunError> {
@@ -133,8 +135,9 @@ fn draw(p: &LinePlot, path: &Path) -> Result<(), RunError> {
         mesh.draw().map_err(plot_err)?;
         legend(&mut |i, name, c| {
             let v = p.series[i].1.clone();
+            let line = if p.scatter { Vec::new() } else { v.clone() };
             chart
-                .draw_series(LineSeries::new(v.clone(), c.stroke_width(2)))
+                .draw_series(LineSeries::new(line, c.stroke_width(2)))
                 .map_err(plot_err)?
                 .label(name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
@@ -155,18 +158,59 @@ fn draw(p: &LinePlot, path: &Path) -> Result<(), RunError> {
     Ok(())
 }
 
+fn enhancement_datasets(results: &BenchResults) -> Vec<&str> {
+    results
+        .datasets
+        .iter()
+        .filter(|d| d.role == "enhancement")
+        .map(|d| d.name.as_str())
+        .collect()
+}
+
+/// A scatter of every frame of dataset `ds`: each algorithm's PSNR gain over the input against
+/// the frame's visibility ΣY(D) / ΣY(I); `None` when no frame has both.
+fn gain_vs_visibility(results: &BenchResults, ds: &str, out: &Path) -> Result<Option<(String, String)>, RunError> {
+    let records: Vec<_> = results.enhancement.iter().filter(|r| r.dataset == ds).collect();
+    let input: BTreeMap<&str, f64> = records
+        .iter()
+        .filter(|r| r.algorithm == crate::runner::enhancement::INPUT)
+        .filter_map(|r| Some((r.frame.as_str(), *r.metrics.get("psnr")?)))
+        .collect();
+    let mut series: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for r in &records {
+        if r.algorithm == crate::runner::enhancement::INPUT || r.algorithm == crate::runner::enhancement::ORACLE {
+            continue;
+        }
+        if let (Some(v), Some(p), Some(base)) = (r.visibility, r.metrics.get("psnr"), input.get(r.frame.as_str())) {
+            series.entry(r.algorithm.clone()).or_default().push((v, p - base));
+        }
+    }
+    if series.is_empty() {
+        return Ok(None);
+    }
+    let title = format!("{ds}: PSNR gain over the input vs visibility");
+    let file = format!("plots/{ds}-psnr-gain-vs-visibility.svg");
+    draw(
+        &LinePlot {
+            title: title.clone(),
+            x_desc: "visibility ΣY(D) / ΣY(I) over the surface",
+            y_desc: "PSNR gain over the input (dB)".into(),
+            series: series.into_iter().collect(),
+            x_names: None,
+            log: false,
+            scatter: true,
+        },
+        &out.join(&file),
+    )?;
+    Ok(Some((title, file)))
+}
+
 /// Writes every plot under `out/plots/`; returns (title, path relative to `out`).
 pub fn write_plots(results: &BenchResults, out: &Path) -> Result<Vec<(String, String)>, RunError> {
     let dir = out.join("plots");
     std::fs::create_dir_all(&dir).map_err(|e| RunError::io(&dir, e))?;
     let mut written = Vec::new();
-    let datasets: Vec<&str> = results
-        .datasets
-        .iter()
-        .filter(|d| d.role == "enhancement")
-        .map(|d| d.name.as_str())
-        .collect();
-    for ds in datasets {
+    for ds in enhancement_datasets(results) {
         for metric in ["psnr", "ciede2000"] {
             let unit = crate::Metric::from_name(metric).map_or("", |m| m.unit());
             for by in ["range", "water"] {
@@ -229,11 +273,17 @@ pub fn write_plots(results: &BenchResults, out: &Path) -> Result<Vec<(String, St
                         series: series.into_iter().collect(),
                         x_names: (by == "water").then_some(groups),
                         log: false,
+                        scatter: false,
                     },
                     &out.join(&file),
                 )?;
                 written.push((title, file));
             }
+        }
+    }
+    for ds in enhancement_datasets(results) {
+        if let Some(w) = gain_vs_visibility(results, ds, out)? {
+            written.push(w);
         }
     }
     let mut by_dataset: BTreeMap<&str, Series> = BTreeMap::new();
@@ -254,6 +304,7 @@ pub fn write_plots(results: &BenchResults, out: &Path) -> Result<Vec<(String, St
                 series,
                 x_names: None,
                 log: true,
+                scatter: false,
             },
             &out.join(&file),
         )?;

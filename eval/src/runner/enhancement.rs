@@ -3,6 +3,9 @@
 //!
 //! What is scored, per frame and algorithm (and for `input`, the degraded image itself):
 //! - the output image against the clean image J: `psnr`, `ssim`, `ciede2000`;
+//! - the output image against the reflectance ρ under a white, uniform illuminant (the `albedo`
+//!   layer), after one least-squares exposure scalar, over the surface pixels:
+//!   `psnr_reflectance`, `ciede2000_reflectance`;
 //! - the output alone: `uiqm:paper`, `uiqm:funie`, `uciqe:paper`, `uciqe:jou`;
 //! - the estimates the algorithm returns, against the truth layers, over the pixels with a
 //!   surface: `transmission_rmse` (t̂ against the `transmission` layer), `backscatter_rel_l2`
@@ -11,6 +14,10 @@
 //!   estimate against the effective illuminant of the direct image, E_c = Σ D_c / Σ ρ_c over the
 //!   surface pixels, ρ the albedo: the colour a white surface has at the camera) and
 //!   `angular_error_map` (a per-pixel illuminant map against D/ρ).
+//!
+//! `oracle` inverts the formation model with the frame's true layers, Ĵ = (I − B) / t, and is
+//! scored like an algorithm: below 40 dB PSNR on a frame it is a failure, since then the layers
+//! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I).
 //!
 //! Not scored here: the veiling light A against a truth (the layers give the backscatter of the
 //! actual ranges, not its limit at infinity) and the colour checker ΔE00 (the suite's scenes hold
@@ -32,6 +39,44 @@ use crate::{Metric, MetricInputs};
 
 /// The name the degraded input is scored under.
 pub const INPUT: &str = "input";
+
+/// The name of the formation model inverted with the true layers, Ĵ = (I − B) / t: a check of
+/// the layers and the metrics, which must score at least [`ORACLE_MIN_PSNR_DB`] on every frame.
+pub const ORACLE: &str = "oracle";
+
+/// The PSNR below which the oracle reports a failure, dB.
+pub const ORACLE_MIN_PSNR_DB: f64 = 40.0;
+
+/// Ĵ = (I − B) / t per channel where t ≠ 0, else 0: the clean image by the formation model from
+/// the frame's own layers.
+pub fn oracle_image(frame: &Frame) -> Image {
+    let (w, h) = (frame.image.width(), frame.image.height());
+    let planes = [0, 1, 2].map(|c| {
+        let (i, b, t) = (
+            frame.image.plane_at(c),
+            frame.backscatter.plane_at(c),
+            frame.transmission.plane_at(c),
+        );
+        (0..i.len())
+            .map(|k| if t[k] != 0.0 { (i[k] - b[k]) / t[k] } else { 0.0 })
+            .collect()
+    });
+    rgb(w, h, planes)
+}
+
+/// ΣY(D) / ΣY(I) over the frame's surface pixels (Rec. 709 luminance), or `None` without any.
+pub fn visibility(frame: &Frame) -> Option<f64> {
+    let y = |img: &Image, k: usize| {
+        let p = |c| img.plane_at(c)[k] as f64;
+        0.2126 * p(0) + 0.7152 * p(1) + 0.0722 * p(2)
+    };
+    let (mut d, mut i) = (0.0, 0.0);
+    for k in (0..frame.surface.len()).filter(|&k| frame.surface[k]) {
+        d += y(&frame.direct, k);
+        i += y(&frame.image, k);
+    }
+    (i > 0.0).then(|| d / i)
+}
 
 /// What scoring a dataset produced.
 #[derive(Debug, Default)]
@@ -107,10 +152,15 @@ pub fn score(
         image: Some(image),
         reference: Some(&frame.clean),
         mask: Some(&frame.surface),
+        reflectance: Some(&frame.albedo),
         ..Default::default()
     };
     for metric in IMAGE_METRICS {
         eval(metric, &base);
+    }
+    if frame.surface.iter().any(|&s| s) {
+        eval(Metric::ReflectancePsnr, &base);
+        eval(Metric::ReflectanceCiede2000, &base);
     }
     if let Some(chart) = &frame.chart {
         let inputs = MetricInputs {
@@ -209,6 +259,7 @@ pub fn record(
         algorithm: algorithm.into(),
         seconds,
         metrics,
+        visibility: visibility(frame),
     }
 }
 
@@ -272,6 +323,15 @@ pub fn run_single(
             &format!("{}/{INPUT}", frame.name),
         );
         s.records.push(record(&frame, &ds.name, INPUT, 0.0, metrics));
+        let what = format!("{}/{ORACLE}", frame.name);
+        let metrics = score(&frame, &oracle_image(&frame), None, &mut s.failures, &what);
+        match metrics.get("psnr") {
+            Some(&p) if p >= ORACLE_MIN_PSNR_DB => {}
+            p => s.failures.push(format!(
+                "{what}: PSNR {p:?} dB, below {ORACLE_MIN_PSNR_DB} dB: the truth layers or the metrics are wrong"
+            )),
+        }
+        s.records.push(record(&frame, &ds.name, ORACLE, 0.0, metrics));
         for &a in algorithms.iter().filter(|a| !a.is_sequence()) {
             let frames = [space.to_working(&frame.image)];
             let input = Input {
