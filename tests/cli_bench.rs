@@ -184,11 +184,26 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     let algs = "grey-world,dcp,sun-flicker,zhang-brown,flatport";
     let o = turbid()
-        .args(["bench", "--suite", "tiny", "--algorithms", algs, "--out"])
+        .args(["bench", "--suite", "tiny", "--replicate", "--algorithms", algs, "--out"])
         .arg(&a)
         .output()
         .expect("turbid runs");
     assert!(o.status.success(), "{}", text(&o));
+    // The replicate: each single-image dataset rendered from the next seed, a τ per metric.
+    let first: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("results.json")).expect("results")).expect("JSON");
+    let taus = first["ranking_stability"].as_array().expect("ranking_stability");
+    for ds in ["enhance-small", "colorchecker-ranges"] {
+        let psnr = taus
+            .iter()
+            .find(|t| t["dataset"] == ds && t["metric"] == "psnr")
+            .unwrap_or_else(|| panic!("{ds}: no psnr tau in {taus:?}"));
+        let tau = psnr["kendall_tau"].as_f64().expect("tau");
+        assert!((-1.0..=1.0).contains(&tau) && psnr["methods"] == 3, "{psnr}");
+    }
+    assert!(a.join("datasets/enhance-small-replicate/manifest.json").exists());
+    let report = std::fs::read_to_string(a.join("report.md")).expect("report");
+    assert!(report.contains("## Ranking stability across seeds"), "{report}");
     let o = turbid()
         .args([
             "bench",

@@ -4,22 +4,14 @@
 
 mod common;
 
+use common::sha256;
+
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn turbid() -> Command {
     Command::new(env!("CARGO_BIN_EXE_turbid"))
-}
-
-fn sha256(path: &Path) -> String {
-    // Cross-check the manifest with an independent digest: the `sha256sum` tool when present.
-    let out = Command::new("sha256sum").arg(path).output().expect("sha256sum runs");
-    String::from_utf8_lossy(&out.stdout)
-        .split_whitespace()
-        .next()
-        .unwrap_or("")
-        .to_string()
 }
 
 /// A listed file: name, size, SHA-256.

@@ -3,57 +3,20 @@
 //! run's), the sidecar's `files` checksums agree with the files exactly when all of them come
 //! from the run that wrote the sidecar, and the next run removes the killed runs' temporaries.
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-const SCENE: &str = r#"
-[render]
-resolution = [480, 360]
-spp = 1
-seed = 1
-max_depth = 2
-
-[camera]
-position = [0.0, -2.0, 1.5]
-look_at = [0.0, 0.5, 0.0]
-fov_deg = 60.0
-
-[water]
-absorption = 0.2
-scattering = 0.3
-phase = { type = "henyey-greenstein", g = 0.85 }
-
-[[lights]]
-type = "spot"
-frame = "camera"
-position = [0.3, 0.0, 0.0]
-direction = [0.0, 0.0, 1.0]
-intensity = 20.0
-inner_angle_deg = 20.0
-outer_angle_deg = 35.0
-
-[[objects]]
-shape = { type = "seafloor", size = [6.0, 6.0], resolution = 16, amplitude = 0.2, seed = 1 }
-material = { type = "seafloor" }
-"#;
+use common::sha256;
 
 fn render(scene: &Path, out: &Path, seed: u64) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_turbid"));
     c.args(["render", &scene.to_string_lossy(), "--out", &out.to_string_lossy()])
         .args(["--seed", &seed.to_string(), "--threads", "2"]);
     c
-}
-
-/// SHA-256 by the `sha256sum` tool, independent of the digest the sidecar was written with.
-fn sha256(path: &Path) -> String {
-    let out = Command::new("sha256sum").arg(path).output().expect("sha256sum runs");
-    String::from_utf8_lossy(&out.stdout)
-        .split_whitespace()
-        .next()
-        .unwrap_or("")
-        .to_string()
 }
 
 /// The seed recorded in `scene.json` and whether each of its `files` has the listed size and
@@ -85,7 +48,8 @@ fn hidden_files(dir: &Path) -> Vec<String> {
 fn a_killed_render_leaves_whole_files_that_its_sidecar_checks() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    // Large enough (480 × 360, 22 f32 layers) that writing and hashing take a while.
+    std::fs::write(&scene, common::tiny_scene([480, 360], 1, 2, 16)).unwrap();
 
     // Complete runs of seeds 1–3: the only files a folder may hold, and how long a run takes.
     let mut seed_of: HashMap<String, u64> = HashMap::new();

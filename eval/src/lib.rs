@@ -48,6 +48,7 @@ pub mod environment;
 pub mod error;
 pub mod metrics;
 pub mod quality;
+pub mod ranking;
 pub mod regress;
 pub mod report;
 pub mod results;

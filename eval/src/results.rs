@@ -265,6 +265,23 @@ pub struct BenchResults {
     /// (sRGB values); their outputs are scored in linear values either way.
     #[serde(default = "linear")]
     pub input_space: String,
+    /// With `--replicate`: per enhancement dataset and metric, Kendall's τ-b between the
+    /// methods' rankings on two spec seeds.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ranking_stability: Vec<RankingStability>,
+}
+
+/// How well one metric's ranking of the methods holds on a second seed of a dataset.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RankingStability {
+    /// The dataset.
+    pub dataset: String,
+    /// The metric.
+    pub metric: String,
+    /// Kendall's τ-b between the methods' means on the two seeds.
+    pub kendall_tau: f64,
+    /// Methods ranked.
+    pub methods: usize,
 }
 
 fn linear() -> String {

@@ -83,6 +83,10 @@ pub struct BenchArgs {
     /// 8-bit images). Outputs are scored in linear values either way.
     #[arg(long, value_name = "encoded|linear", default_value = "linear")]
     pub input_space: turbid_enhance::InputSpace,
+    /// Also render the suite's enhancement datasets from a second spec seed and report each
+    /// metric's ranking stability (Kendall's τ-b of the methods' rankings on the two).
+    #[arg(long)]
+    pub replicate: bool,
     /// Write the figures as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -294,6 +298,7 @@ fn run_suite(suite: &str, args: &BenchArgs) -> anyhow::Result<()> {
         threads: args.threads,
         progress: true,
         input_space: args.input_space,
+        replicate: args.replicate,
     };
     let results = run_with_threads(args.threads, || turbid_eval::runner::run_bench(&options))??;
     print!("{}", turbid_eval::report::terminal_summary(&results));

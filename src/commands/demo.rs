@@ -39,6 +39,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         threads: args.threads,
         progress: true,
         input_space: turbid_enhance::InputSpace::Linear,
+        replicate: false,
     };
     let results = super::bench::run_with_threads(args.threads, || run_bench(&options))??;
     print!("{}", turbid_eval::report::terminal_summary(&results));

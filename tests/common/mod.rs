@@ -1,4 +1,5 @@
-//! The tiny seafloor scene and dataset spec that the dataset, merge, plan and Slurm tests render.
+//! The tiny seafloor scene and dataset spec that the dataset, merge, plan and Slurm tests render,
+//! and an independent SHA-256 to check the checksums they record.
 #![allow(dead_code)]
 
 /// A seafloor under a camera-mounted spot light in grey water, `resolution` pixels, `spp`
@@ -59,4 +60,17 @@ range_m = {{ uniform = [1.5, 3.0] }}
 azimuth_deg = {{ uniform = [-30.0, 30.0] }}
 {elevation}"#
     )
+}
+
+/// SHA-256 of a file by the `sha256sum` tool, independent of the digest Turbid writes.
+pub fn sha256(path: &std::path::Path) -> String {
+    let out = std::process::Command::new("sha256sum")
+        .arg(path)
+        .output()
+        .expect("sha256sum runs");
+    String::from_utf8_lossy(&out.stdout)
+        .split_whitespace()
+        .next()
+        .unwrap_or("")
+        .to_string()
 }

@@ -170,6 +170,56 @@ pub fn group_tables(results: &BenchResults) -> Vec<(String, Table)> {
     out
 }
 
+/// With `--replicate`: metric × dataset, Kendall's τ-b between the methods' rankings on two
+/// spec seeds; `None` without a replicate.
+pub fn ranking_table(results: &BenchResults) -> Option<Table> {
+    let r = &results.ranking_stability;
+    if r.is_empty() {
+        return None;
+    }
+    let mut datasets: Vec<&str> = r.iter().map(|x| x.dataset.as_str()).collect();
+    datasets.dedup();
+    let mut metrics: Vec<&str> = r.iter().map(|x| x.metric.as_str()).collect();
+    metrics.sort();
+    metrics.dedup();
+    let mut header = vec!["metric".to_string()];
+    header.extend(datasets.iter().map(|d| format!("τ on {d}")));
+    let rows = metrics
+        .iter()
+        .map(|m| {
+            let mut row = vec![(m.to_string(), None)];
+            for d in &datasets {
+                let x = r.iter().find(|x| x.dataset == *d && x.metric == *m);
+                row.push(match x {
+                    Some(x) => (
+                        format!(
+                            "{:.2}{} ({} methods)",
+                            x.kendall_tau,
+                            if x.kendall_tau >= RANKING_STABLE_TAU {
+                                ""
+                            } else {
+                                " ✗"
+                            },
+                            x.methods
+                        ),
+                        Some(x.kendall_tau),
+                    ),
+                    None => ("–".into(), None),
+                });
+            }
+            row
+        })
+        .collect();
+    Some(Table { header, rows })
+}
+
+/// The τ-b from which a metric's ranking counts as stable across seeds.
+pub const RANKING_STABLE_TAU: f64 = 0.8;
+
+const RANKING_TEXT: &str = "Kendall's τ-b between the methods' rankings (mean over all frames) on this seed and on a \
+     second spec seed of the same design; ✗ marks τ < 0.8, a ranking that the frames' noise or content \
+     can reorder.";
+
 /// Calibration method × error: RMS on the views, re-projection per depth, parameter errors.
 pub fn calibration_table(results: &BenchResults) -> Option<Table> {
     if results.calibration.is_empty() {
@@ -320,6 +370,13 @@ pub fn markdown(results: &BenchResults) -> String {
     for (title, t) in headline_tables(results) {
         let _ = writeln!(s, "## {title}\n\n{}", md_table(&t));
     }
+    if let Some(t) = ranking_table(results) {
+        let _ = writeln!(
+            s,
+            "## Ranking stability across seeds\n\n{RANKING_TEXT}\n\n{}",
+            md_table(&t)
+        );
+    }
     if let Some(t) = calibration_table(results) {
         let _ = writeln!(
             s,
@@ -436,6 +493,14 @@ pub fn html(results: &BenchResults) -> String {
     );
     for (title, t) in headline_tables(results) {
         let _ = write!(s, "<h2>{}</h2>\n{}", esc(&title), html_table(&t));
+    }
+    if let Some(t) = ranking_table(results) {
+        let _ = write!(
+            s,
+            "<h2 id=\"ranking\">Ranking stability across seeds</h2>\n<p class=\"muted\">{}</p>\n{}",
+            esc(RANKING_TEXT),
+            html_table(&t)
+        );
     }
     if let Some(t) = calibration_table(results) {
         let _ = write!(

@@ -114,9 +114,19 @@ pub struct Sized {
     pub resolution: Option<[u32; 2]>,
     /// Samples per pixel.
     pub spp: Option<u32>,
+    /// A replicate: the same design from the next spec seed, in `NAME-replicate`.
+    pub replicate: bool,
 }
 
 impl Sized {
+    /// The dataset's name: the preset's, with `-replicate` for a replicate.
+    pub fn name(&self) -> String {
+        match self.replicate {
+            true => format!("{}-replicate", self.preset.name),
+            false => self.preset.name.into(),
+        }
+    }
+
     /// The spec text with the suite's sizes written into `[dataset]` (seeds untouched, so a
     /// suite's frames are the same on every run).
     pub fn spec_text(&self) -> Result<String, RunError> {
@@ -140,6 +150,10 @@ impl Sized {
         }
         if let Some(s) = self.spp {
             d.insert("spp".into(), toml::Value::Integer(s as i64));
+        }
+        if self.replicate {
+            let seed = d.get("seed").and_then(toml::Value::as_integer).unwrap_or(0);
+            d.insert("seed".into(), toml::Value::Integer(seed.wrapping_add(1)));
         }
         let body = toml::to_string(&t).map_err(|e| RunError::Dataset(format!("preset {}: {e}", self.preset.name)))?;
         Ok(format!(
@@ -176,10 +190,11 @@ pub fn render(sized: &Sized, work: &Path, threads: Option<usize>, progress: bool
     std::fs::create_dir_all(&spec_dir).map_err(|e| io(&spec_dir, e))?;
     let scene = specs.join(sized.preset.scene_file);
     std::fs::write(&scene, sized.preset.scene).map_err(|e| io(&scene, e))?;
-    let spec = spec_dir.join(format!("{}.toml", sized.preset.name));
+    let name = sized.name();
+    let spec = spec_dir.join(format!("{name}.toml"));
     std::fs::write(&spec, sized.spec_text()?).map_err(|e| io(&spec, e))?;
     let plan = DatasetPlan::load(&spec).map_err(|e| RunError::Dataset(e.to_string()))?;
-    let dir = work.join("datasets").join(sized.preset.name);
+    let dir = work.join("datasets").join(&name);
     let report = generate(
         &plan,
         &GenerateOptions {
@@ -198,7 +213,7 @@ pub fn render(sized: &Sized, work: &Path, threads: Option<usize>, progress: bool
     })?;
     let manifest = Manifest::read(&report.manifest).map_err(|e| RunError::Dataset(e.to_string()))?;
     Ok(Prepared {
-        name: sized.preset.name.into(),
+        name,
         dir,
         manifest,
         role: sized.preset.role,

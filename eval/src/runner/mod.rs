@@ -71,6 +71,7 @@ impl Suite {
             count,
             resolution,
             spp,
+            replicate: false,
         };
         match self {
             Suite::Tiny => vec![
@@ -112,6 +113,9 @@ pub struct BenchOptions {
     pub progress: bool,
     /// The values the enhancement algorithms work on.
     pub input_space: turbid_enhance::InputSpace,
+    /// Also render each of the suite's enhancement datasets from a second spec seed and report
+    /// how well each metric's ranking of the methods holds (Kendall's τ-b).
+    pub replicate: bool,
 }
 
 /// The selected enhancement algorithms and calibration methods.
@@ -197,6 +201,9 @@ pub fn run_bench(options: &BenchOptions) -> Result<BenchResults, RunError> {
         };
         add_scored(&mut results, scored);
     }
+    if options.replicate {
+        replicate_rankings(&mut results, options, &algorithms)?;
+    }
     let enhancement_s = t_enh.elapsed().as_secs_f64();
 
     let t_cal = Instant::now();
@@ -247,6 +254,40 @@ pub(crate) fn finish(results: &mut BenchResults, out: &Path, start: Instant, pha
 }
 
 /// Results with the run's datasets and nothing scored yet.
+/// Renders a replicate of each of the suite's single-image enhancement datasets (given folders
+/// have no spec seed to vary), scores it, and adds each metric's ranking stability.
+fn replicate_rankings(
+    results: &mut BenchResults,
+    options: &BenchOptions,
+    algorithms: &[Algorithm],
+) -> Result<(), RunError> {
+    for sized in options.suite.datasets() {
+        if sized.preset.role != Role::Enhancement || !results.datasets.iter().any(|d| d.name == sized.preset.name) {
+            continue;
+        }
+        let replicate = Sized {
+            replicate: true,
+            ..sized
+        };
+        say(options.progress, &format!("replicate {}", replicate.name()));
+        let p = datasets::render(&replicate, &options.out, options.threads, options.progress)?;
+        let scored = enhancement::run_single(&p, algorithms, &options.out, 0, options.input_space)?;
+        let first: Vec<_> = results
+            .enhancement
+            .iter()
+            .filter(|r| r.dataset == sized.preset.name)
+            .cloned()
+            .collect();
+        results.ranking_stability.extend(crate::ranking::ranking_stability(
+            sized.preset.name,
+            &first,
+            &scored.records,
+        ));
+        results.failures.extend(scored.failures);
+    }
+    Ok(())
+}
+
 pub(crate) fn empty_results(
     suite: &str,
     environment: crate::results::Environment,
@@ -278,6 +319,7 @@ pub(crate) fn empty_results(
         showcase: Vec::new(),
         plots: Vec::new(),
         input_space: "linear".into(),
+        ranking_stability: Vec::new(),
     }
 }
 
