@@ -391,11 +391,11 @@ fn dcp_works_on_encoded_values_by_default_and_on_linear_ones_when_asked() {
         for x in 0..w {
             let t = 0.25 + 0.65 * x as f32 / (w - 1) as f32;
             let speck = if x % 5 == 0 && y % 5 == 0 { 0.05 } else { 1.0 };
-            for c in 0..3 {
+            for (c, veil) in a.iter().enumerate() {
                 let phase = c as f32;
                 let j = (0.5 + 0.3 * (x as f32 / 9.0 + phase).sin() * (y as f32 / 7.0 - phase).cos()) * speck;
                 clean.push((j * 255.0).round() as u8);
-                hazy.push(((j * t + a[c] * (1.0 - t)) * 255.0).round() as u8);
+                hazy.push(((j * t + veil * (1.0 - t)) * 255.0).round() as u8);
             }
         }
     }

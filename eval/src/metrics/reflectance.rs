@@ -40,9 +40,9 @@ pub fn exposed_surface_pixels(image: &Image, reflectance: &Image, mask: &[bool])
     let k = ab / aa;
     let row = |planes: &[Vec<f64>; 3], scale: f64| {
         let mut img = Image::new(pixels.len(), 1, &["R", "G", "B"]);
-        for c in 0..3 {
+        for (c, plane) in planes.iter().enumerate() {
             for (j, &i) in pixels.iter().enumerate() {
-                img.plane_at_mut(c)[j] = (scale * planes[c][i]) as f32;
+                img.plane_at_mut(c)[j] = (scale * plane[i]) as f32;
             }
         }
         img
