@@ -238,3 +238,46 @@ fn bad_specs_fail_before_rendering_with_the_file_and_the_key() {
     );
     assert!(!tmp.path().join("out").exists());
 }
+
+/// `camera.attenuation_lengths` places the camera at L / c(550 nm) of each frame's own water:
+/// c = 0.2·0.2 + 0.3·0.1 = 0.07 /m in `clear` and 0.2 + 0.3·3 = 1.1 /m in `murky` (the base
+/// scene's a = 0.2, b = 0.3 times the levels' scales).
+#[test]
+fn attenuation_lengths_scale_the_range_by_each_water() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = SPEC.replace("count = 7", "count = 4").replace(
+        "range_m = { levels = [1.5, 2.5] }",
+        "attenuation_lengths = { levels = [1.0, 3.0] }",
+    );
+    let plan = DatasetPlan::load(&write_spec(tmp.path(), &spec)).unwrap();
+    for i in 0..4 {
+        let f = plan.frame(i);
+        let p = &f.parameters;
+        let c = match p["water.level"].as_str().unwrap() {
+            "clear" => 0.07,
+            _ => 1.1,
+        };
+        let lengths = p["camera.attenuation_lengths"].as_f64().unwrap();
+        assert_eq!(lengths, [1.0, 3.0][i as usize / 2], "frame {i}");
+        let d = &f.description.camera;
+        let range: f64 = (0..3)
+            .map(|k| (d.position[k] - d.look_at[k]) as f64)
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            (range - lengths / c).abs() < 1e-4 * range,
+            "frame {i}: {range} m, want {}",
+            lengths / c
+        );
+        assert!((p["camera.range_m"].as_f64().unwrap() - lengths / c).abs() < 1e-4 * range);
+    }
+    let e = load_err(&SPEC.replace(
+        "range_m = { levels = [1.5, 2.5] }",
+        "range_m = { levels = [1.5, 2.5] }\nattenuation_lengths = 2.0",
+    ));
+    assert!(
+        e.contains("camera.attenuation_lengths") && e.contains("not both"),
+        "{e}"
+    );
+}

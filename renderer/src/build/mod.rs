@@ -200,6 +200,16 @@ pub fn apply_overrides(desc: &mut SceneDescription, o: &Overrides) {
     }
 }
 
+/// The attenuation coefficient c(λ) = a(λ) + b(λ) of the scene's water, 1/m.
+pub fn water_attenuation(desc: &SceneDescription, path: &Path, lambda_nm: f32) -> Result<f32, RenderError> {
+    let ctx = Ctx {
+        path,
+        base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+    };
+    let m = water::water_medium(&ctx, &desc.water)?;
+    Ok(m.sigma_a.eval(lambda_nm) + m.sigma_s.eval(lambda_nm))
+}
+
 /// Validates a description and builds the scene; `path` is the scene file (assets are
 /// relative to its folder). The sections are checked in the file's order: render, camera,
 /// water, lights, objects, then sun, sky and surface.

@@ -198,7 +198,17 @@ impl DatasetPlan {
                     target[axis] += (2.0 * draws.u(&format!("camera.target_jitter_m[{axis}]")) - 1.0) * j;
                 }
             }
-            let range = sample("camera.range_m", &p.range_m, &mut params).unwrap_or(1.0);
+            let mut range = sample("camera.range_m", &p.range_m, &mut params).unwrap_or(1.0);
+            if p.range_in_attenuation_lengths {
+                // c(550 nm) of this frame's water; validated when the plan is loaded.
+                let c550 = crate::build::water_attenuation(&desc, &self.scene_path, 550.0)
+                    .ok()
+                    .filter(|c| c.is_finite() && *c > 0.0)
+                    .unwrap_or(1.0);
+                params.insert("camera.attenuation_lengths".into(), json!(range));
+                range /= c550 as f64;
+                params.insert("camera.range_m".into(), json!(range));
+            }
             let az = sample("camera.azimuth_deg", &p.azimuth_deg, &mut params)
                 .unwrap_or(0.0)
                 .to_radians();

@@ -172,6 +172,11 @@ pub struct CameraVariation {
     /// Distance from the camera to the target, metres (a distribution).
     #[serde(default)]
     pub range_m: Option<toml::Value>,
+    /// Distance from the camera to the target in attenuation lengths of the frame's water,
+    /// c(550 nm)·range (a distribution), instead of `range_m`: the same levels are then equally
+    /// visible in clear and turbid water.
+    #[serde(default)]
+    pub attenuation_lengths: Option<toml::Value>,
     /// Azimuth, degrees (a distribution; default 0).
     #[serde(default)]
     pub azimuth_deg: Option<toml::Value>,
@@ -373,8 +378,10 @@ fn snow_albedo() -> [f32; 3] {
 /// The scalar parameters of a spec, parsed and checked.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Parameters {
-    /// `camera.range_m`.
+    /// `camera.range_m`, or `camera.attenuation_lengths` when `range_in_attenuation_lengths`.
     pub range_m: Option<Distribution>,
+    /// Whether `range_m` holds attenuation lengths c(550 nm)·range rather than metres.
+    pub range_in_attenuation_lengths: bool,
     /// `camera.azimuth_deg`.
     pub azimuth_deg: Option<Distribution>,
     /// `camera.elevation_deg`.
@@ -474,7 +481,21 @@ impl DatasetPlan {
         let c = &spec.camera;
         let w = &spec.water;
         let parameters = Parameters {
-            range_m: parse(&c.range_m, "camera.range_m", Domain(0.0, 1e4, false, true))?,
+            range_m: match (&c.range_m, &c.attenuation_lengths) {
+                (Some(_), Some(_)) => {
+                    return Err(err(
+                        "camera.attenuation_lengths",
+                        "give range_m or attenuation_lengths, not both".into(),
+                    ));
+                }
+                (None, Some(_)) => parse(
+                    &c.attenuation_lengths,
+                    "camera.attenuation_lengths",
+                    Domain(0.0, 100.0, false, true),
+                )?,
+                _ => parse(&c.range_m, "camera.range_m", Domain(0.0, 1e4, false, true))?,
+            },
+            range_in_attenuation_lengths: c.attenuation_lengths.is_some(),
             azimuth_deg: parse(&c.azimuth_deg, "camera.azimuth_deg", Domain(-360.0, 360.0, true, true))?,
             elevation_deg: parse(
                 &c.elevation_deg,
@@ -725,6 +746,22 @@ impl DatasetPlan {
             probes.push((design - 1).min(n - 1));
         }
         probes.dedup();
+        if plan.parameters.range_in_attenuation_lengths {
+            // Every water level (the fastest axis of a grid) must have an attenuation length.
+            for i in 0..(plan.axes[0] as u64).min(n) {
+                let frame = plan.frame(i);
+                let c = crate::build::water_attenuation(&frame.description, &plan.scene_path, 550.0);
+                if !c.as_ref().is_ok_and(|c| c.is_finite() && *c > 0.0) {
+                    return Err(err(
+                        "camera.attenuation_lengths",
+                        format!(
+                            "frame {i}'s water has c(550 nm) = {}: no attenuation length to scale the range by",
+                            c.map_or_else(|e| e.to_string(), |c| c.to_string())
+                        ),
+                    ));
+                }
+            }
+        }
         for i in probes {
             let frame = plan.frame(i);
             build_scene(&frame.description, &plan.scene_path).map_err(|source| DatasetError::Frame {
