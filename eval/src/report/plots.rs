@@ -150,7 +150,11 @@ fn draw(p: &LinePlot, path: &Path) -> Result<(), RunError> {
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(if p.scatter {
+                SeriesLabelPosition::LowerMiddle
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .draw()
             .map_err(plot_err)?;
     }
