@@ -58,6 +58,7 @@ fn frame(name: &str, index: u64, spp: u32, turbid: Option<(f32, f32)>) -> Render
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let image = render(&scene, &options).unwrap().image;
     let truth = board_corners(&target, &scene.camera, &scene.pose);

@@ -54,6 +54,16 @@ pub const SCENE_NAMES: [&str; 5] = [
 ];
 
 const SPOT_SEAFLOOR: &str = include_str!("../../scenes/spot-seafloor.toml");
+
+/// The `[render]` keys the benchmark removes from its scenes (`scene_toml`).
+const PLAIN_RENDER_REMOVES: [&str; 6] = [
+    "estimator",
+    "photons",
+    "photon_radius",
+    "photon_backscatter",
+    "backscatter_kernel",
+    "target_noise",
+];
 const COLOR_CHECKER: &str = include_str!("../../scenes/color-checker.toml");
 const SUN_WAVES: &str = include_str!("../../scenes/sun-waves.toml");
 
@@ -127,13 +137,25 @@ pub fn scene_toml(name: &str) -> Result<String, RunError> {
         t.insert("water".into(), toml::Value::String(water.into()));
         toml::to_string(&t).map_err(|e| RunError::Invalid(format!("scene does not serialise: {e}")))
     };
+    // The benchmark's scenes are the plain path tracer's at a fixed spp: the binaries under
+    // test add their own settings, and a baseline binary need not know the newer keys.
+    let plain = |text: &str| -> Result<String, RunError> {
+        let mut t = parse(text)?;
+        if let Some(r) = t.get_mut("render").and_then(toml::Value::as_table_mut) {
+            for key in PLAIN_RENDER_REMOVES {
+                r.remove(key);
+            }
+        }
+        toml::to_string(&t).map_err(|e| RunError::Invalid(format!("scene does not serialise: {e}")))
+    };
+    let spot = plain(SPOT_SEAFLOOR)?;
     match name {
-        "spot-seafloor" => Ok(SPOT_SEAFLOOR.to_string()),
-        "spot-seafloor-harbour" => with_water(SPOT_SEAFLOOR, "harbour"),
-        "spot-seafloor-jerlov-IB" => with_water(SPOT_SEAFLOOR, "jerlov-IB"),
+        "spot-seafloor" => Ok(spot),
+        "spot-seafloor-harbour" => with_water(&spot, "harbour"),
+        "spot-seafloor-jerlov-IB" => with_water(&spot, "jerlov-IB"),
         "color-checker-2.5m-coastal" => {
             // The camera (and the lamp on it) moved back along its axis to 2.5 m from the chart.
-            let mut t = parse(COLOR_CHECKER)?;
+            let mut t = parse(&plain(COLOR_CHECKER)?)?;
             let vec3 = |v: Option<&toml::Value>| -> Option<[f64; 3]> {
                 let a = v?.as_array()?;
                 let f = |i: usize| {
@@ -159,7 +181,7 @@ pub fn scene_toml(name: &str) -> Result<String, RunError> {
             t.insert("water".into(), toml::Value::String("coastal".into()));
             toml::to_string(&t).map_err(|e| RunError::Invalid(format!("scene does not serialise: {e}")))
         }
-        "sun-waves" => Ok(SUN_WAVES.to_string()),
+        "sun-waves" => plain(SUN_WAVES),
         other => Err(RunError::Invalid(format!(
             "unknown quality scene '{other}' (known: {})",
             SCENE_NAMES.join(", ")
@@ -178,6 +200,23 @@ pub struct Binary {
     /// only, [`photon_capable`]); `None` renders the scenes as they are.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub estimator: Option<String>,
+    /// `render.backscatter_kernel` (pixels at 16 spp) set in every scene; `None` leaves it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backscatter_kernel: Option<f32>,
+}
+
+impl Binary {
+    /// How the report names this binary's settings (`photons`, `B kernel 4 px`, both), if any.
+    pub fn settings(&self, scene_estimated: bool) -> Option<String> {
+        let parts: Vec<String> = [
+            self.estimator.clone().filter(|_| scene_estimated),
+            self.backscatter_kernel.map(|k| format!("B kernel {k} px")),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        (!parts.is_empty()).then(|| parts.join(", "))
+    }
 }
 
 /// Whether a scene is lit by point and spot lights only (no sun, sky, directional light or
@@ -198,22 +237,30 @@ pub fn photon_capable(scene: &toml::Table) -> bool {
     lamps_only && !emissive && !scene.contains_key("sun") && !scene.contains_key("sky")
 }
 
-/// The scene `text` with `render.estimator = estimator`, if the scene allows it.
-fn with_estimator(text: &str, estimator: &str) -> Result<Option<String>, RunError> {
+/// The scene `text` with the binary's `render` settings: its estimator where the scene's lights
+/// allow it, its backscatter kernel in every scene. `None` where nothing changes; the flag says
+/// whether the estimator was set.
+fn with_settings(text: &str, binary: &Binary) -> Result<Option<(String, bool)>, RunError> {
     let mut t: toml::Table = text
         .parse()
         .map_err(|e| RunError::Invalid(format!("scene does not parse: {e}")))?;
-    if !photon_capable(&t) {
+    let estimator = binary.estimator.as_ref().filter(|_| photon_capable(&t));
+    if estimator.is_none() && binary.backscatter_kernel.is_none() {
         return Ok(None);
     }
     let render = t
         .entry("render")
         .or_insert_with(|| toml::Value::Table(Default::default()));
     if let Some(r) = render.as_table_mut() {
-        r.insert("estimator".into(), toml::Value::String(estimator.into()));
+        if let Some(e) = estimator {
+            r.insert("estimator".into(), toml::Value::String(e.clone()));
+        }
+        if let Some(k) = binary.backscatter_kernel {
+            r.insert("backscatter_kernel".into(), toml::Value::Float(k as f64));
+        }
     }
     toml::to_string(&t)
-        .map(Some)
+        .map(|text| Some((text, estimator.is_some())))
         .map_err(|e| RunError::Invalid(format!("scene does not serialise: {e}")))
 }
 
@@ -267,7 +314,7 @@ pub struct SceneResult {
     pub scene: String,
     /// The binary's label.
     pub binary: String,
-    /// The estimator the scene was rendered with, when the binary set one.
+    /// The settings the binary rendered the scene with ([`Binary::settings`]), when it set any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub estimator: Option<String>,
     /// At N and at 4N.
@@ -352,13 +399,10 @@ pub fn run_quality(options: &QualityOptions, mut progress: impl FnMut(&str)) -> 
         let shared = scenes_dir.join(format!("{scene}.toml"));
         std::fs::write(&shared, &text).map_err(|e| io(&shared, e))?;
         for binary in &options.binaries {
-            // A binary with an estimator renders its own copy of the scene with it.
-            let estimated = match &binary.estimator {
-                Some(e) => with_estimator(&text, e)?.map(|t| (e.clone(), t)),
-                None => None,
-            };
-            let path = match &estimated {
-                Some((_, t)) => {
+            // A binary with settings renders its own copy of the scene with them.
+            let changed = with_settings(&text, binary)?;
+            let path = match &changed {
+                Some((t, _)) => {
                     let p = scenes_dir.join(format!("{scene}.{}.toml", binary.label));
                     std::fs::write(&p, t).map_err(|e| io(&p, e))?;
                     p
@@ -386,7 +430,7 @@ pub fn run_quality(options: &QualityOptions, mut progress: impl FnMut(&str)) -> 
             results.push(SceneResult {
                 scene: scene.clone(),
                 binary: binary.label.clone(),
-                estimator: estimated.map(|(e, _)| e),
+                estimator: binary.settings(changed.as_ref().is_some_and(|(_, e)| *e)),
                 measurements,
             });
         }
@@ -574,13 +618,17 @@ mod tests {
         assert!((time_to_quality(40.0, 0.1, 0.02) - t1).abs() < 1e-9);
     }
 
-    /// Every benchmark scene parses as a scene description, with the variants' changes applied.
+    /// Every benchmark scene parses as a scene description, with the variants' changes applied and
+    /// the plain path tracer's settings.
     #[test]
     fn every_scene_parses_with_its_changes() {
         for name in SCENE_NAMES {
             let text = scene_toml(name).unwrap();
             let desc = turbid_render::build::parse_description(&text, format!("{name}.toml").as_ref())
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let r = &desc.render;
+            assert_eq!(r.estimator, turbid_render::description::EstimatorKind::Paths, "{name}");
+            assert!(r.backscatter_kernel.is_none() && r.target_noise.is_none(), "{name}");
             if name == "color-checker-2.5m-coastal" {
                 let p = glam::Vec3::from(desc.camera.position);
                 assert!((p.length() - 2.5).abs() < 1e-4, "camera at {p}");

@@ -126,6 +126,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         integrator: settings,
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     if let Some(k) = args.get(5) {
         // One render of one strategy (for instruction counts under callgrind).

@@ -214,6 +214,9 @@ pub struct RenderSection {
     /// With `estimator = "photons"`: take B's multiply scattered light from water photons too
     /// (by default only J's comes from photons and B's from paths).
     pub photon_backscatter: bool,
+    /// Estimate B by the ray-space kernel of [`crate::backscatter_kernel`] with this radius in
+    /// pixels at 16 spp (it shrinks as spp^(−1/6)); absent: each pixel's own path-traced B.
+    pub backscatter_kernel: Option<f32>,
 }
 
 /// `render.estimator`.
@@ -262,6 +265,7 @@ impl Default for RenderSection {
             photons: DEFAULT_PHOTONS,
             photon_radius: DEFAULT_PHOTON_RADIUS,
             photon_backscatter: false,
+            backscatter_kernel: None,
         }
     }
 }

@@ -15,6 +15,7 @@
 
 pub mod accel;
 mod amphora;
+pub mod backscatter_kernel;
 pub mod build;
 pub mod check;
 pub mod cie;

@@ -11,6 +11,7 @@ use turbid_core::Image;
 use turbid_core::camera::{Housing, Pose};
 
 use crate::RenderError;
+use crate::backscatter_kernel::{radius_at, smooth_backscatter};
 use crate::film::{PixelAccumulator, PixelValue, SpectralResponse, frame_image};
 use crate::integrator::photon::BATCH_SAMPLES;
 use crate::integrator::photon::splat::PixelRays;
@@ -39,6 +40,10 @@ pub struct RenderOptions {
     /// independent halves of the samples ([`estimate_noise`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_noise: Option<f32>,
+    /// Estimate B by the ray-space kernel of [`crate::backscatter_kernel`] with this radius in
+    /// pixels at 16 spp; `None` keeps each pixel's own path-traced B.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backscatter_kernel: Option<f32>,
 }
 
 impl RenderOptions {
@@ -57,6 +62,7 @@ impl RenderOptions {
             },
             progress,
             target_noise: r.target_noise,
+            backscatter_kernel: r.backscatter_kernel,
         }
     }
 
@@ -74,6 +80,7 @@ impl RenderOptions {
             },
             progress: false,
             target_noise: None,
+            backscatter_kernel: None,
         }
     }
 }
@@ -120,15 +127,28 @@ pub struct FrameNoise {
     pub clean: f64,
 }
 
-/// The noise of a frame from the two halves of its samples (`halves[p] = [a, b]` per pixel).
-pub fn estimate_noise(halves: &[[PixelAccumulator; 2]], response: &SpectralResponse) -> Option<FrameNoise> {
+/// The noise of a frame from the two halves of its samples (`halves[p] = [a, b]` per pixel, rows
+/// `width` wide), each half's B estimated as the frame's is (`backscatter_kernel` at `spp`).
+pub fn estimate_noise(
+    halves: &[[PixelAccumulator; 2]],
+    response: &SpectralResponse,
+    width: usize,
+    kernel: Option<(f32, u32)>,
+) -> Option<FrameNoise> {
+    if halves.iter().any(|[a, b]| a.samples() == 0 || b.samples() == 0) {
+        return None;
+    }
+    let half = |k: usize| {
+        let mut pixels: Vec<PixelValue> = halves.iter().map(|h| h[k].finish(response)).collect();
+        if let Some((radius_16, spp)) = kernel {
+            smooth_backscatter(width, &mut pixels, radius_at(radius_16, spp));
+        }
+        pixels
+    };
+    let (a, b) = (half(0), half(1));
     let luminance = |v: Vec3| 0.2126 * v.x as f64 + 0.7152 * v.y as f64 + 0.0722 * v.z as f64;
     let mut sums = [[0.0f64; 2]; 2];
-    for [a, b] in halves {
-        if a.samples() == 0 || b.samples() == 0 {
-            return None;
-        }
-        let (a, b) = (a.finish(response), b.finish(response));
+    for (a, b) in a.iter().zip(&b) {
         for (k, (ya, yb)) in [
             (luminance(a.direct + a.backscatter), luminance(b.direct + b.backscatter)),
             (luminance(a.clean), luminance(b.clean)),
@@ -240,7 +260,8 @@ pub fn render_with(
             start = end;
         }
         done = pass_end;
-        noise = estimate_noise(&halves, &response);
+        let kernel = options.backscatter_kernel.map(|r| (r, pass_end));
+        noise = pool.install(|| estimate_noise(&halves, &response, w, kernel));
         if let (Some(target), Some(n)) = (options.target_noise, noise)
             && n.image.max(n.clean) <= target as f64
         {
@@ -248,8 +269,11 @@ pub fn render_with(
         }
     }
     bar.finish_and_clear();
+    let mut pixels: Vec<PixelValue> = halves.iter().map(|[a, b]| a.merged(b).finish(&response)).collect();
+    if let Some(radius_16) = options.backscatter_kernel {
+        pool.install(|| smooth_backscatter(w, &mut pixels, radius_at(radius_16, done)));
+    }
     let seconds = start.elapsed().as_secs_f64();
-    let pixels: Vec<PixelValue> = halves.iter().map(|[a, b]| a.merged(b).finish(&response)).collect();
     let stats = RenderStats {
         paths: (w * h_px) as u64 * done as u64,
         rays,

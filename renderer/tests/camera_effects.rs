@@ -57,6 +57,7 @@ fn edge_columns(text: &str) -> (Vec<f64>, turbid_render::scene::Scene) {
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let frame = render(&scene, &options).unwrap();
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);

@@ -30,6 +30,7 @@ fn the_new_samplers_keep_the_mean_and_lower_the_noise() {
             integrator: settings,
             progress: false,
             target_noise: None,
+            backscatter_kernel: None,
         };
         let mut integrator = Integrator::new(&scene, settings);
         if plain {

@@ -38,6 +38,7 @@ fn calib_flatport_corner_truth_lies_on_the_rendered_board_edges() {
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let img = render(&scene, &options).unwrap().image;
     let (w, h) = (scene.camera.width as i64, scene.camera.height as i64);

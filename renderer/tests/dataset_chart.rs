@@ -36,6 +36,7 @@ fn colorchecker_patch_quads_enclose_the_rendered_patches() {
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let img = render(&scene, &options).unwrap().image;
     let w = scene.camera.width as i64;

@@ -109,6 +109,7 @@ fn particles_are_rendered_in_front_of_the_seafloor() {
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let img = render(&scene, &options).unwrap().image;
     let z = img.plane("Z").unwrap();

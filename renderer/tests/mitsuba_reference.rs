@@ -43,6 +43,17 @@ fn settings(desc: &turbid_render::description::SceneDescription, estimator: Esti
 
 /// The frame `scene` renders with `settings` at `spp` and `seed`.
 fn render_seed(scene: &turbid_render::scene::Scene, settings: IntegratorSettings, spp: u32, seed: u64) -> Image {
+    render_kernel(scene, settings, spp, seed, None)
+}
+
+/// [`render_seed`] with B from the backscatter kernel of radius `kernel` pixels at 16 spp.
+fn render_kernel(
+    scene: &turbid_render::scene::Scene,
+    settings: IntegratorSettings,
+    spp: u32,
+    seed: u64,
+    kernel: Option<f32>,
+) -> Image {
     let options = RenderOptions {
         spp,
         seed,
@@ -50,6 +61,7 @@ fn render_seed(scene: &turbid_render::scene::Scene, settings: IntegratorSettings
         integrator: settings,
         progress: false,
         target_noise: None,
+        backscatter_kernel: kernel,
     };
     render(scene, &options).unwrap().image
 }
@@ -256,10 +268,11 @@ fn petzold_water_matches_mitsuba() {
 /// per 4 × 4 region and channel, the mean of 4 seeds at 64 spp is within 4
 /// standard errors (its seeds' spread combined with the reference's) plus the kernel's bias
 /// allowance of 3 % of the reference's mean (tests/photons.rs states the same against the path
-/// tracer).
+/// tracer); and so is the same estimate with B from the backscatter kernel (r = 4 px at 16 spp),
+/// whose blur moves region means only at the regions' edges.
 #[test]
 fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
-    for name in ["spot-multiple"] {
+    for (name, kernel) in [("spot-multiple", None), ("spot-multiple", Some(4.0))] {
         let scene_path = repo().join(format!("tools/mitsuba/scenes/{name}.toml"));
         let desc = load_description(&scene_path).unwrap();
         let scene = build_scene(&desc, &scene_path).unwrap();
@@ -269,7 +282,9 @@ fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
             backscatter: true,
         };
         let settings = settings(&desc, photons);
-        let images: Vec<Image> = (21..25).map(|seed| render_seed(&scene, settings, 64, seed)).collect();
+        let images: Vec<Image> = (21..25)
+            .map(|seed| render_kernel(&scene, settings, 64, seed, kernel))
+            .collect();
         let reference = Image::read_exr(&repo().join(format!("renderer/tests/data/mitsuba/{name}.exr"))).unwrap();
         let (w, h) = (reference.width(), reference.height());
         for ch in ["R", "G", "B"] {
@@ -290,7 +305,7 @@ fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {
                     let bound = 4.0 * (var_t + var_m).sqrt() + 0.03 * m.abs();
                     assert!(
                         (t - m).abs() <= bound,
-                        "{name}: region {} channel {ch}: photons {t} vs Mitsuba {m} (bound {bound})",
+                        "{name}, kernel {kernel:?}: region {} channel {ch}: photons {t} vs Mitsuba {m} (bound {bound})",
                         ry * 4 + rx
                     );
                 }

@@ -30,6 +30,7 @@ fn options(
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     }
 }
 

@@ -62,6 +62,10 @@ pub struct BenchArgs {
     /// they are.
     #[arg(long, value_parser = ["photons", "paths"])]
     pub estimator: Option<String>,
+    /// `render.backscatter_kernel` (radius in pixels at 16 spp) for this build's renders in the
+    /// time-to-quality benchmark, set in every scene.
+    #[arg(long, value_parser = parse_kernel)]
+    pub backscatter_kernel: Option<f32>,
     /// Scene to benchmark (default: the embedded spot-light seafloor).
     #[arg(long)]
     pub scene: Option<PathBuf>,
@@ -180,6 +184,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         },
         progress: false,
         target_noise: None,
+        backscatter_kernel: None,
     };
     let go = |o: &RenderOptions| render(&scene, o).map_err(|e| anyhow::anyhow!("{e}"));
     println!(
@@ -238,6 +243,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A backscatter kernel radius: pixels in [1, 32], as `render.backscatter_kernel` takes it.
+fn parse_kernel(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(r) if (1.0..=32.0).contains(&r) => Ok(r),
+        _ => Err(format!("'{s}' must be a radius in pixels between 1 and 32")),
+    }
+}
+
 /// Runs the time-to-quality benchmark and prints its table.
 fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
     use turbid_eval::quality::{Binary, QualityOptions, SCENE_NAMES, run_quality};
@@ -246,6 +259,7 @@ fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
         label: "current".into(),
         path: current,
         estimator: args.estimator.clone(),
+        backscatter_kernel: args.backscatter_kernel,
     }];
     if let Some(b) = &args.baseline_binary {
         if !b.is_file() {
@@ -255,6 +269,7 @@ fn run_quality(args: &BenchArgs) -> anyhow::Result<()> {
             label: "baseline".into(),
             path: b.clone(),
             estimator: None,
+            backscatter_kernel: None,
         });
     }
     let scenes = match &args.scenes {

@@ -305,5 +305,8 @@ fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
         ));
     }
     ctx.within("render.photon_radius", Interval::closed(1e-4, 10.0), &[r.photon_radius])?;
+    if let Some(k) = r.backscatter_kernel {
+        ctx.within("render.backscatter_kernel", Interval::closed(1.0, 32.0), &[k])?;
+    }
     Ok(())
 }
