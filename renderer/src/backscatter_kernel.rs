@@ -150,7 +150,10 @@ mod tests {
             .collect();
         let mean = inner.iter().sum::<f64>() / inner.len() as f64;
         let var = inner.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (inner.len() - 1) as f64;
-        assert!((var / expected_var - 1.0).abs() < 0.12, "variance {var:.5}, expected {expected_var:.5}");
+        assert!(
+            (var / expected_var - 1.0).abs() < 0.12,
+            "variance {var:.5}, expected {expected_var:.5}"
+        );
     }
 
     #[test]

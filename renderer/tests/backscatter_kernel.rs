@@ -109,5 +109,8 @@ fn kernel_renders_are_bit_identical_and_their_noise_estimate_sees_the_kernel() {
     }
     let plain = render(&scene, &options(d, 16, 5, None, Some(2))).unwrap();
     let (k, p) = (one.stats.noise.unwrap().image, plain.stats.noise.unwrap().image);
-    assert!(k < 0.7 * p, "estimated rho of I: {k:.3} with the kernel, {p:.3} without");
+    assert!(
+        k < 0.7 * p,
+        "estimated rho of I: {k:.3} with the kernel, {p:.3} without"
+    );
 }

@@ -281,3 +281,26 @@ fn attenuation_lengths_scale_the_range_by_each_water() {
         "{e}"
     );
 }
+
+/// `dataset.estimator`, `.photons` and `.backscatter_kernel` set every frame's `[render]`; a
+/// kernel radius out of range is refused before anything renders, naming the key.
+#[test]
+fn estimator_overrides_reach_every_frame() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = SPEC.replace(
+        "count = 7",
+        "count = 3\nestimator = \"photons\"\nphotons = 20000\nbackscatter_kernel = 3.0",
+    );
+    let plan = DatasetPlan::load(&write_spec(tmp.path(), &spec)).unwrap();
+    for i in 0..3 {
+        let r = &plan.frame(i).description.render;
+        assert_eq!(
+            r.estimator,
+            turbid_render::description::EstimatorKind::Photons,
+            "frame {i}"
+        );
+        assert_eq!((r.photons, r.backscatter_kernel), (20000, Some(3.0)), "frame {i}");
+    }
+    let e = load_err(&SPEC.replace("count = 7", "count = 7\nbackscatter_kernel = 0.5"));
+    assert!(e.contains("render.backscatter_kernel"), "{e}");
+}

@@ -153,7 +153,7 @@ fn mutate(scene: &Value, rng: &mut Rng) -> Value {
 }
 
 /// Makes a shipped scene cheap to build and render before it is mutated: 8 × 6 pixels, 1 spp,
-/// coarse meshes and caustics.
+/// 1000 photons, coarse meshes and caustics.
 fn shrink(v: &mut Value) {
     if let Value::Table(t) = v {
         for (k, c) in t.iter_mut() {
@@ -181,6 +181,9 @@ fn shrink(v: &mut Value) {
         );
         r.insert("spp".into(), Value::Integer(1));
         r.remove("target_noise");
+        if r.contains_key("estimator") {
+            r.insert("photons".into(), Value::Integer(1000));
+        }
     }
 }
 

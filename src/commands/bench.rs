@@ -5,7 +5,8 @@
 //!
 //! `turbid bench --perf`: the renderer's performance benchmark.
 //!
-//! `turbid bench --quality [--scenes a,b] [--baseline-binary PATH] [--estimator E] --out DIR`: time to quality
+//! `turbid bench --quality [--scenes a,b] [--baseline-binary PATH] [--estimator E] [--backscatter-kernel R] --out DIR`:
+//! time to quality
 //! (turbid-eval's [`turbid_eval::quality`]): two seeds of each scene at N and 4N spp by this build
 //! and the baseline binary, ρ per layer, T(2 %), `quality.json` and `quality.md`.
 //!

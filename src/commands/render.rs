@@ -123,11 +123,20 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let paths = write_frame(&args.out, &name, &frame, &scene, &desc, &args.scene, &options)
         .with_context(|| format!("writing the frame into {}", args.out.display()))?;
     let s = frame.stats;
+    let noise = match (options.target_noise, s.noise) {
+        (Some(t), Some(n)) => format!(
+            " (noise target {:.1} %: rho(I) {:.1} %, rho(clean) {:.1} %)",
+            100.0 * t,
+            100.0 * n.image,
+            100.0 * n.clean
+        ),
+        _ => String::new(),
+    };
     println!(
-        "rendered {}x{} at {} spp in {:.2} s ({:.3} Mpaths/s, {:.3} Mrays/s, {} threads)",
+        "rendered {}x{} at {} spp{noise} in {:.2} s ({:.3} Mpaths/s, {:.3} Mrays/s, {} threads)",
         scene.camera.width,
         scene.camera.height,
-        options.spp,
+        s.spp,
         s.seconds,
         s.paths as f64 / s.seconds / 1e6,
         s.rays as f64 / s.seconds / 1e6,

@@ -136,6 +136,15 @@ impl DatasetPlan {
         if let Some(t) = spec.dataset.target_noise {
             desc.render.target_noise = Some(t);
         }
+        if let Some(e) = spec.dataset.estimator {
+            desc.render.estimator = e;
+        }
+        if let Some(n) = spec.dataset.photons {
+            desc.render.photons = n;
+        }
+        if let Some(k) = spec.dataset.backscatter_kernel {
+            desc.render.backscatter_kernel = Some(k);
+        }
 
         // Water.
         if let Some(w) = spec.water.levels.get(level("water.levels")) {

@@ -96,6 +96,16 @@ pub struct DatasetSection {
     /// cap (overrides the scene's `render.target_noise`); each sidecar records the noise reached.
     #[serde(default)]
     pub target_noise: Option<f32>,
+    /// `render.estimator` of every frame (overrides the scene's; `photons` needs frames lit by
+    /// point and spot lights only).
+    #[serde(default)]
+    pub estimator: Option<crate::description::EstimatorKind>,
+    /// `render.photons` of every frame (overrides the scene's).
+    #[serde(default)]
+    pub photons: Option<u32>,
+    /// `render.backscatter_kernel` of every frame (overrides the scene's).
+    #[serde(default)]
+    pub backscatter_kernel: Option<f32>,
     /// How levels combine.
     #[serde(default)]
     pub design: Design,
