@@ -174,3 +174,41 @@ pub fn layer_luminance(img: &turbid_core::Image, prefix: &str) -> Vec<f64> {
         .map(|i| 0.2126 * r[i] as f64 + 0.7152 * g[i] as f64 + 0.0722 * b[i] as f64)
         .collect()
 }
+
+/// Per `size` × `size` region of frames `width` pixels wide, the mean over `images` (renders of
+/// independent seeds) of the region's mean luminance of layer `prefix`, and its standard error
+/// from the images' spread; regions in row-major order.
+pub fn region_means(images: &[turbid_core::Image], prefix: &str, width: usize, size: usize) -> Vec<(f64, f64)> {
+    let height = images.first().map_or(0, |img| img.height());
+    let (cols, rows) = (width / size, height / size);
+    let per_seed: Vec<Vec<f64>> = images
+        .iter()
+        .map(|img| {
+            let mut sums = vec![0.0; cols * rows];
+            for (i, v) in layer_luminance(img, prefix).iter().enumerate() {
+                let (x, y) = (i % width / size, i / width / size);
+                if x < cols && y < rows {
+                    sums[y * cols + x] += v / (size * size) as f64;
+                }
+            }
+            sums
+        })
+        .collect();
+    let k = per_seed.len() as f64;
+    (0..cols * rows)
+        .map(|r| {
+            let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
+            let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
+            (m, (var / k).sqrt())
+        })
+        .collect()
+}
+
+/// ρ of layer `prefix` between two renders of independent seeds: sqrt(mean (Y_a − Y_b)² / 2) over
+/// the mean of (Y_a + Y_b) / 2, as `turbid bench --quality` computes it.
+pub fn two_seed_rho(a: &turbid_core::Image, b: &turbid_core::Image, prefix: &str) -> f64 {
+    let (a, b) = (layer_luminance(a, prefix), layer_luminance(b, prefix));
+    let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
+    let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
+    msd.sqrt() / mean
+}

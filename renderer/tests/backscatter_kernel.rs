@@ -4,7 +4,7 @@
 use turbid_core::Image;
 use turbid_render::integrator::{Estimator, IntegratorSettings};
 use turbid_render::render::{RenderOptions, render};
-use turbid_render::testing::{default_scene, layer_luminance};
+use turbid_render::testing::{default_scene, region_means, two_seed_rho as rho};
 
 fn options(max_depth: u32, spp: u32, seed: u64, kernel: Option<f32>, threads: Option<usize>) -> RenderOptions {
     RenderOptions {
@@ -23,14 +23,6 @@ fn options(max_depth: u32, spp: u32, seed: u64, kernel: Option<f32>, threads: Op
     }
 }
 
-/// ρ of the luminance of layer `prefix` between two renders.
-fn rho(a: &Image, b: &Image, prefix: &str) -> f64 {
-    let (a, b) = (layer_luminance(a, prefix), layer_luminance(b, prefix));
-    let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
-    let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
-    msd.sqrt() / mean
-}
-
 /// Per 16 × 16 region of the default scene at 64 × 48, B's and I's region means with the kernel
 /// (r = 4 px at 16 spp, 3.2 px at 64 spp: 12° of a 70° view, a far wider angle than at 320 × 240)
 /// and the path tracer's own (each 4 seeds at 64 spp) differ by less than 4 standard errors
@@ -39,8 +31,8 @@ fn rho(a: &Image, b: &Image, prefix: &str) -> f64 {
 /// D and J are the path tracer's bit for bit (same seed).
 #[test]
 fn the_kernel_keeps_region_means_and_lowers_the_noise_of_b() {
-    let (w, h) = (64usize, 48usize);
-    let (desc, scene) = default_scene(w as u32, h as u32);
+    let w = 64usize;
+    let (desc, scene) = default_scene(w as u32, 48);
     let run = |kernel: Option<f32>, seed: u64| {
         render(&scene, &options(desc.render.max_depth, 64, seed, kernel, None))
             .unwrap()
@@ -48,31 +40,12 @@ fn the_kernel_keeps_region_means_and_lowers_the_noise_of_b() {
     };
     let plain: Vec<Image> = (1..=4).map(|s| run(None, s)).collect();
     let kernel: Vec<Image> = (11..=14).map(|s| run(Some(4.0), s)).collect();
-    let region = |i: usize| (i / w / 16) * (w / 16) + (i % w) / 16;
-    let n_regions = (w / 16) * (h / 16);
-    let stats = |images: &[Image], prefix: &str| -> Vec<(f64, f64)> {
-        let per_seed: Vec<Vec<f64>> = images
-            .iter()
-            .map(|img| {
-                let mut sums = vec![0.0; n_regions];
-                for (i, v) in layer_luminance(img, prefix).iter().enumerate() {
-                    sums[region(i)] += v / 256.0;
-                }
-                sums
-            })
-            .collect();
-        let k = per_seed.len() as f64;
-        (0..n_regions)
-            .map(|r| {
-                let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
-                let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
-                (m, (var / k).sqrt())
-            })
-            .collect()
-    };
     for prefix in ["", "backscatter."] {
-        let (kn, pt) = (stats(&kernel, prefix), stats(&plain, prefix));
-        for r in 0..n_regions {
+        let (kn, pt) = (
+            region_means(&kernel, prefix, w, 16),
+            region_means(&plain, prefix, w, 16),
+        );
+        for r in 0..kn.len() {
             let ((m1, s1), (m2, s2)) = (kn[r], pt[r]);
             let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.02 * m2.abs();
             assert!(

@@ -9,7 +9,7 @@ use turbid_render::build::{build_scene, load_description};
 use turbid_render::description::SceneDescription;
 use turbid_render::integrator::{Estimator, IntegratorSettings};
 use turbid_render::render::{RenderOptions, render};
-use turbid_render::testing::{default_scene, layer_luminance};
+use turbid_render::testing::{default_scene, region_means, two_seed_rho};
 
 fn options(
     desc: &SceneDescription,
@@ -56,8 +56,8 @@ const PHOTONS_WATER: Estimator = Estimator::Photons {
 /// of I and of J is lower with photons.
 #[test]
 fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
-    let (w, h) = (64usize, 48usize);
-    let (desc, scene) = default_scene(w as u32, h as u32);
+    let w = 64usize;
+    let (desc, scene) = default_scene(w as u32, 48);
     let run = |estimator: Estimator, spp: u32, seed: u64| {
         render(&scene, &options(&desc, estimator, spp, seed, None))
             .unwrap()
@@ -66,33 +66,12 @@ fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
     let paths: Vec<Image> = (11..=14).map(|s| run(Estimator::Paths, 64, s)).collect();
     for estimator in [PHOTONS, PHOTONS_WATER] {
         let photons: Vec<Image> = (1..=4).map(|s| run(estimator, 64, s)).collect();
-        let region = |i: usize| (i / w / 16) * (w / 16) + (i % w) / 16;
-        let n_regions = (w / 16) * (h / 16);
         for prefix in ["", "backscatter.", "clean."] {
-            // Per seed the region means, then their mean and standard error over the seeds.
-            let stats = |images: &[Image]| -> Vec<(f64, f64)> {
-                let per_seed: Vec<Vec<f64>> = images
-                    .iter()
-                    .map(|img| {
-                        let y = layer_luminance(img, prefix);
-                        let mut sums = vec![0.0; n_regions];
-                        for (i, v) in y.iter().enumerate() {
-                            sums[region(i)] += v / 256.0;
-                        }
-                        sums
-                    })
-                    .collect();
-                let k = per_seed.len() as f64;
-                (0..n_regions)
-                    .map(|r| {
-                        let m = per_seed.iter().map(|s| s[r]).sum::<f64>() / k;
-                        let var = per_seed.iter().map(|s| (s[r] - m).powi(2)).sum::<f64>() / (k - 1.0);
-                        (m, (var / k).sqrt())
-                    })
-                    .collect()
-            };
-            let (ph, pt) = (stats(&photons), stats(&paths));
-            for r in 0..n_regions {
+            let (ph, pt) = (
+                region_means(&photons, prefix, w, 16),
+                region_means(&paths, prefix, w, 16),
+            );
+            for r in 0..ph.len() {
                 let ((m1, s1), (m2, s2)) = (ph[r], pt[r]);
                 let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.03 * m2.abs();
                 assert!(
@@ -101,12 +80,7 @@ fn photons_keep_the_mean_within_the_kernel_bias_and_lower_the_noise() {
                 );
             }
         }
-        let rho = |a: &Image, b: &Image, prefix: &str| {
-            let (a, b) = (layer_luminance(a, prefix), layer_luminance(b, prefix));
-            let msd = a.iter().zip(&b).map(|(x, y)| 0.5 * (x - y).powi(2)).sum::<f64>() / a.len() as f64;
-            let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).sum::<f64>() / a.len() as f64;
-            msd.sqrt() / mean
-        };
+        let rho = two_seed_rho;
         for prefix in ["", "clean."] {
             let (ph, pt) = (rho(&photons[0], &photons[1], prefix), rho(&paths[0], &paths[1], prefix));
             assert!(
