@@ -200,7 +200,7 @@ pub struct Binary {
     /// only, [`photon_capable`]); `None` renders the scenes as they are.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub estimator: Option<String>,
-    /// `render.backscatter_kernel` (pixels at 16 spp) set in every scene; `None` leaves it.
+    /// `render.backscatter_kernel` (pixels) set in every scene; `None` leaves it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backscatter_kernel: Option<f32>,
 }

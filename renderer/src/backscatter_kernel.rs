@@ -13,10 +13,12 @@
 //!
 //! It is a density estimate in the space of camera rays, as a photon map's is in 3D space: its
 //! variance falls with the number of pixels in the kernel and its bias, the curvature of B over
-//! r pixels, with r². The radius shrinks as r₁₆ (16 / N)^{1/6} at N samples per pixel (the
-//! exponent that balances a 2D kernel's r² bias against its 1 / (N r²) variance), so the estimate
-//! is consistent: more samples give a sharper kernel and the path tracer's B in the limit. D, J
-//! and t are not touched, so D = J·t and I = D + B hold exactly. Measured bias and noise are in
+//! r pixels, with r². The radius is r up to [`FIXED_RADIUS_SPP`] samples per pixel, so that below
+//! it the noise falls as 1/N like the path tracer's and times to a noise target extrapolate as
+//! theirs do; beyond it the radius shrinks as r (N₀ / N)^{1/6} (the exponent that balances a 2D
+//! kernel's r² bias against its 1 / (N r²) variance), so the estimate is consistent: more samples
+//! give a sharper kernel and the path tracer's B in the limit. D, J and t are not touched, so
+//! D = J·t and I = D + B hold exactly. Measured bias and noise are in
 //! docs/measurements.md ("Backscatter kernel").
 
 use glam::Vec3;
@@ -28,10 +30,13 @@ use crate::film::PixelValue;
 /// τ = 3 % in the waters of the presets.
 pub const RANGE_TOLERANCE: f32 = 0.03;
 
-/// The kernel radius in pixels at `spp` samples per pixel for a radius of `radius_16` pixels at
-/// 16 spp.
-pub fn radius_at(radius_16: f32, spp: u32) -> f32 {
-    radius_16 * (16.0 / spp.max(1) as f32).powf(1.0 / 6.0)
+/// The samples per pixel up to which the kernel keeps its radius, N₀.
+pub const FIXED_RADIUS_SPP: u32 = 1024;
+
+/// The kernel radius in pixels at `spp` samples per pixel for a scene's radius `radius`: that
+/// radius up to [`FIXED_RADIUS_SPP`], then shrinking as spp^(−1/6).
+pub fn radius_at(radius: f32, spp: u32) -> f32 {
+    radius * (FIXED_RADIUS_SPP as f32 / spp.max(FIXED_RADIUS_SPP) as f32).powf(1.0 / 6.0)
 }
 
 /// The weight of a neighbour at range `t_q` for a pixel at range `t_p` (∞ where the pixel-centre
@@ -157,8 +162,9 @@ mod tests {
     }
 
     #[test]
-    fn radius_shrinks_as_the_sixth_root_of_the_samples() {
-        assert_eq!(radius_at(4.0, 16), 4.0);
-        assert!((radius_at(4.0, 1024) - 4.0 / 2.0).abs() < 1e-5);
+    fn radius_is_fixed_then_shrinks_as_the_sixth_root_of_the_samples() {
+        assert_eq!(radius_at(4.0, 1), 4.0);
+        assert_eq!(radius_at(4.0, FIXED_RADIUS_SPP), 4.0);
+        assert!((radius_at(4.0, 64 * FIXED_RADIUS_SPP) - 4.0 / 2.0).abs() < 1e-5);
     }
 }

@@ -215,7 +215,8 @@ pub struct RenderSection {
     /// (by default only J's comes from photons and B's from paths).
     pub photon_backscatter: bool,
     /// Estimate B by the ray-space kernel of [`crate::backscatter_kernel`] with this radius in
-    /// pixels at 16 spp (it shrinks as spp^(−1/6)); absent: each pixel's own path-traced B.
+    /// pixels (up to 1024 spp; beyond, it shrinks as spp^(−1/6)); absent: each pixel's own
+    /// path-traced B.
     pub backscatter_kernel: Option<f32>,
 }
 

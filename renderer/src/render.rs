@@ -41,7 +41,7 @@ pub struct RenderOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_noise: Option<f32>,
     /// Estimate B by the ray-space kernel of [`crate::backscatter_kernel`] with this radius in
-    /// pixels at 16 spp; `None` keeps each pixel's own path-traced B.
+    /// pixels (up to 1024 spp, then shrinking); `None` keeps each pixel's own path-traced B.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backscatter_kernel: Option<f32>,
 }
@@ -128,7 +128,7 @@ pub struct FrameNoise {
 }
 
 /// The noise of a frame from the two halves of its samples (`halves[p] = [a, b]` per pixel, rows
-/// `width` wide), each half's B estimated as the frame's is (`backscatter_kernel` at `spp`).
+/// `width` wide), each half's B estimated as the frame's is (`backscatter_kernel`'s radius at `spp`).
 pub fn estimate_noise(
     halves: &[[PixelAccumulator; 2]],
     response: &SpectralResponse,
@@ -140,8 +140,8 @@ pub fn estimate_noise(
     }
     let half = |k: usize| {
         let mut pixels: Vec<PixelValue> = halves.iter().map(|h| h[k].finish(response)).collect();
-        if let Some((radius_16, spp)) = kernel {
-            smooth_backscatter(width, &mut pixels, radius_at(radius_16, spp));
+        if let Some((radius, spp)) = kernel {
+            smooth_backscatter(width, &mut pixels, radius_at(radius, spp));
         }
         pixels
     };
@@ -270,8 +270,8 @@ pub fn render_with(
     }
     bar.finish_and_clear();
     let mut pixels: Vec<PixelValue> = halves.iter().map(|[a, b]| a.merged(b).finish(&response)).collect();
-    if let Some(radius_16) = options.backscatter_kernel {
-        pool.install(|| smooth_backscatter(w, &mut pixels, radius_at(radius_16, done)));
+    if let Some(radius) = options.backscatter_kernel {
+        pool.install(|| smooth_backscatter(w, &mut pixels, radius_at(radius, done)));
     }
     let seconds = start.elapsed().as_secs_f64();
     let stats = RenderStats {

@@ -24,7 +24,7 @@ fn options(max_depth: u32, spp: u32, seed: u64, kernel: Option<f32>, threads: Op
 }
 
 /// Per 16 × 16 region of the default scene at 64 × 48, B's and I's region means with the kernel
-/// (r = 4 px at 16 spp, 3.2 px at 64 spp: 12° of a 70° view, a far wider angle than at 320 × 240)
+/// (r = 4 px: 16° of a 70° view, a far wider angle than at 320 × 240)
 /// and the path tracer's own (each 4 seeds at 64 spp) differ by less than 4 standard errors
 /// (each from its own seeds' spread) plus 2 % of the path tracer's mean for the blur across the
 /// regions' edges. Two seeds of B with the kernel are at least 2.5× less noisy (3.1× measured);

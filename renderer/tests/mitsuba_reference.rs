@@ -46,7 +46,7 @@ fn render_seed(scene: &turbid_render::scene::Scene, settings: IntegratorSettings
     render_kernel(scene, settings, spp, seed, None)
 }
 
-/// [`render_seed`] with B from the backscatter kernel of radius `kernel` pixels at 16 spp.
+/// [`render_seed`] with B from the backscatter kernel of radius `kernel` pixels.
 fn render_kernel(
     scene: &turbid_render::scene::Scene,
     settings: IntegratorSettings,
@@ -268,7 +268,7 @@ fn petzold_water_matches_mitsuba() {
 /// per 4 × 4 region and channel, the mean of 4 seeds at 64 spp is within 4
 /// standard errors (its seeds' spread combined with the reference's) plus the kernel's bias
 /// allowance of 3 % of the reference's mean (tests/photons.rs states the same against the path
-/// tracer); and so is the same estimate with B from the backscatter kernel (r = 4 px at 16 spp),
+/// tracer); and so is the same estimate with B from the backscatter kernel (r = 4 px),
 /// whose blur moves region means only at the regions' edges.
 #[test]
 fn the_photon_estimate_matches_mitsuba_within_its_kernel_bias() {

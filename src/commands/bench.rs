@@ -63,7 +63,7 @@ pub struct BenchArgs {
     /// they are.
     #[arg(long, value_parser = ["photons", "paths"])]
     pub estimator: Option<String>,
-    /// `render.backscatter_kernel` (radius in pixels at 16 spp) for this build's renders in the
+    /// `render.backscatter_kernel` (radius in pixels) for this build's renders in the
     /// time-to-quality benchmark, set in every scene.
     #[arg(long, value_parser = parse_kernel)]
     pub backscatter_kernel: Option<f32>,
