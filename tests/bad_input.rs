@@ -310,6 +310,16 @@ emission = { radiance = nan }"#,
             "render.photons",
         ),
         (
+            "backscatter kernel nan",
+            edit("max_depth = 2", "max_depth = 2\nbackscatter_kernel = nan"),
+            "render.backscatter_kernel",
+        ),
+        (
+            "backscatter kernel 0.5",
+            edit("max_depth = 2", "max_depth = 2\nbackscatter_kernel = 0.5"),
+            "render.backscatter_kernel",
+        ),
+        (
             "estimator unknown",
             edit("max_depth = 2", "max_depth = 2\nestimator = \"beams\""),
             "estimator",
