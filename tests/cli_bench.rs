@@ -264,7 +264,20 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
                 .all(|r| r["visibility"].as_f64().is_some_and(|v| v > 0.0 && v <= 1.0)),
             "{ds}: visibility"
         );
+        // Each frame's render noise, copied from its sidecar.
+        assert!(
+            frames.iter().all(|r| {
+                let n = &r["render_noise"];
+                n["spp"].as_u64().is_some_and(|s| s >= 2)
+                    && [&n["image"], &n["clean"]]
+                        .iter()
+                        .all(|v| v.as_f64().is_some_and(|v| v >= 0.0))
+            }),
+            "{ds}: render_noise"
+        );
     }
+    let report = std::fs::read_to_string(b.join("report.md")).expect("report.md");
+    assert!(report.contains("## Monte Carlo noise of the frames"), "{report}");
     let plots = results["plots"].to_string();
     assert!(plots.contains("enhance-small-psnr-gain-vs-visibility.svg"), "{plots}");
     let algorithms: Vec<&str> = results["enhancement"]

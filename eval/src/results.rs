@@ -96,6 +96,22 @@ pub struct EnhancementRecord {
     /// when backscatter is all there is); absent without surface pixels.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub visibility: Option<f64>,
+    /// The Monte Carlo noise the frame's render reached, from its sidecar's `stats`; absent
+    /// where the sidecar has none (a render below 2 spp).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render_noise: Option<RenderNoise>,
+}
+
+/// A frame's render noise: its spp and the relative noise ρ of I and of J that the renderer
+/// estimated from the two halves of its samples (`turbid_render::render::FrameNoise`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RenderNoise {
+    /// Samples per pixel rendered.
+    pub spp: u32,
+    /// ρ of I.
+    pub image: f64,
+    /// ρ of the clean layer J.
+    pub clean: f64,
 }
 
 /// The mean of one metric over a group of frames.
@@ -425,6 +441,7 @@ mod tests {
             seconds: 0.0,
             metrics: [("psnr".to_string(), psnr)].into_iter().collect(),
             visibility: None,
+            render_noise: None,
         }
     }
 

@@ -297,6 +297,62 @@ fn detection_table(results: &BenchResults) -> Option<Table> {
     })
 }
 
+/// The text above [`noise_table`].
+const NOISE_TEXT: &str = "Each frame's relative Monte Carlo noise ρ of I and of J, as its render estimated it from \
+    the two halves of its samples (the sidecar's `stats.noise`), and the spp it took; a frame renders until both are \
+    at most its spec's `target_noise` or its spp cap is reached. Scores of frames whose ρ is far above a few per cent \
+    rank noise as much as the methods.";
+
+/// Per dataset with recorded render noise: frames, spp range, and the median and largest ρ of I
+/// and of J over its frames.
+fn noise_table(results: &BenchResults) -> Option<Table> {
+    let mut rows = Vec::new();
+    for d in results.datasets.iter().filter(|d| d.role != "calibration") {
+        let noise: Vec<_> = results
+            .enhancement
+            .iter()
+            .filter(|r| r.dataset == d.name && r.algorithm == "input")
+            .filter_map(|r| r.render_noise.map(|n| (r.frame.as_str(), n)))
+            .collect();
+        if noise.is_empty() {
+            continue;
+        }
+        let spp = |f: fn(u32, u32) -> u32| noise.iter().map(|(_, n)| n.spp).reduce(f).unwrap_or(0);
+        let layer = |get: fn(&crate::results::RenderNoise) -> f64| {
+            let mut v: Vec<f64> = noise.iter().map(|(_, n)| get(n)).collect();
+            v.sort_by(f64::total_cmp);
+            let (median, largest) = (v[v.len() / 2], v[v.len() - 1]);
+            let worst = noise.iter().find(|(_, n)| get(n) == largest).map_or("", |(f, _)| *f);
+            [
+                (format!("{:.1} %", 100.0 * median), Some(median)),
+                (format!("{:.1} % ({worst})", 100.0 * largest), Some(largest)),
+            ]
+        };
+        let mut row = vec![
+            (d.name.clone(), None),
+            (noise.len().to_string(), Some(noise.len() as f64)),
+            (format!("{}–{}", spp(u32::min), spp(u32::max)), None),
+        ];
+        row.extend(layer(|n| n.image));
+        row.extend(layer(|n| n.clean));
+        rows.push(row);
+    }
+    (!rows.is_empty()).then(|| Table {
+        header: [
+            "dataset",
+            "frames",
+            "spp",
+            "median ρ I",
+            "largest ρ I",
+            "median ρ J",
+            "largest ρ J",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    })
+}
+
 fn timing_table(results: &BenchResults) -> Table {
     let t = &results.timings;
     let mut rows: Vec<Vec<(String, Option<f64>)>> = [
@@ -369,6 +425,13 @@ pub fn markdown(results: &BenchResults) -> String {
     );
     for (title, t) in headline_tables(results) {
         let _ = writeln!(s, "## {title}\n\n{}", md_table(&t));
+    }
+    if let Some(t) = noise_table(results) {
+        let _ = writeln!(
+            s,
+            "## Monte Carlo noise of the frames\n\n{NOISE_TEXT}\n\n{}",
+            md_table(&t)
+        );
     }
     if let Some(t) = ranking_table(results) {
         let _ = writeln!(
@@ -493,6 +556,14 @@ pub fn html(results: &BenchResults) -> String {
     );
     for (title, t) in headline_tables(results) {
         let _ = write!(s, "<h2>{}</h2>\n{}", esc(&title), html_table(&t));
+    }
+    if let Some(t) = noise_table(results) {
+        let _ = write!(
+            s,
+            "<h2 id=\"noise\">Monte Carlo noise of the frames</h2>\n<p class=\"muted\">{}</p>\n{}",
+            esc(NOISE_TEXT),
+            html_table(&t)
+        );
     }
     if let Some(t) = ranking_table(results) {
         let _ = write!(

@@ -17,7 +17,8 @@
 //!
 //! `oracle` inverts the formation model with the frame's true layers, Ĵ = (I − B) / t, and is
 //! scored like an algorithm: below 40 dB PSNR on a frame it is a failure, since then the layers
-//! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I).
+//! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I) and the
+//! Monte Carlo noise its render reached.
 //!
 //! Not scored here: the veiling light A against a truth (the layers give the backscatter of the
 //! actual ranges, not its limit at infinity) and the colour checker ΔE00 (the suite's scenes hold
@@ -260,7 +261,18 @@ pub fn record(
         seconds,
         metrics,
         visibility: visibility(frame),
+        render_noise: render_noise(frame),
     }
+}
+
+/// The spp and noise the frame's sidecar records (`stats.spp`, `stats.noise`), if it does.
+pub fn render_noise(frame: &Frame) -> Option<crate::results::RenderNoise> {
+    let stats = &frame.sidecar["stats"];
+    Some(crate::results::RenderNoise {
+        spp: u32::try_from(stats["spp"].as_u64()?).ok()?,
+        image: stats["noise"]["image"].as_f64()?,
+        clean: stats["noise"]["clean"].as_f64()?,
+    })
 }
 
 /// Which frames the report shows: the first frame of each water setting (up to `max`), or the
