@@ -82,8 +82,8 @@ pub fn smooth_backscatter(width: usize, pixels: &mut [PixelValue], radius: f32) 
                 }
             }
         }
-        // The pixel itself always has weight 1.
-        pixel.backscatter = sum / weights;
+        // The pixel itself has weight 1 unless its range is not positive; then it keeps its own B.
+        pixel.backscatter = if weights > 0.0 { sum / weights } else { source[i].0 };
     });
 }
 
@@ -159,6 +159,15 @@ mod tests {
             (var / expected_var - 1.0).abs() < 0.12,
             "variance {var:.5}, expected {expected_var:.5}"
         );
+    }
+
+    /// A pixel at range 0 (which no neighbour matches) keeps its own B instead of 0 / 0.
+    #[test]
+    fn a_pixel_without_a_positive_range_keeps_its_own_backscatter() {
+        let mut img = vec![pixel(1.0, 2.0), pixel(0.5, 0.0), pixel(1.0, 2.0)];
+        smooth_backscatter(3, &mut img, 2.5);
+        assert_eq!(img[1].backscatter.x, 0.5);
+        assert_eq!(img[0].backscatter.x, 1.0);
     }
 
     #[test]
