@@ -485,6 +485,21 @@ pub fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// Escapes Markdown-flavoured text for HTML, with `code` spans as `<code>`.
+fn esc_prose(s: &str) -> String {
+    esc(s)
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                format!("<code>{part}</code>")
+            } else {
+                part.to_string()
+            }
+        })
+        .collect()
+}
+
 fn html_table(t: &Table) -> String {
     let mut s = String::from("<table class=\"sortable\"><thead><tr>");
     for h in &t.header {
@@ -552,7 +567,7 @@ pub fn html(results: &BenchResults) -> String {
          Ĵ = (I − B) / t, a check of the truth layers and the metrics (below 40 dB PSNR on a frame it \
          is listed as a failure). {space} Click a column to sort.</p>\n",
         suite = esc(&results.suite),
-        space = esc(&input_space_sentence(&results.input_space))
+        space = esc_prose(&input_space_sentence(&results.input_space))
     );
     for (title, t) in headline_tables(results) {
         let _ = write!(s, "<h2>{}</h2>\n{}", esc(&title), html_table(&t));
@@ -561,7 +576,7 @@ pub fn html(results: &BenchResults) -> String {
         let _ = write!(
             s,
             "<h2 id=\"noise\">Monte Carlo noise of the frames</h2>\n<p class=\"muted\">{}</p>\n{}",
-            esc(NOISE_TEXT),
+            esc_prose(NOISE_TEXT),
             html_table(&t)
         );
     }
@@ -656,4 +671,14 @@ pub fn terminal_summary(results: &BenchResults) -> String {
         let _ = writeln!(s, "calibration\n{}", md_table(&t));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prose_code_spans_become_code_elements() {
+        assert_eq!(esc_prose("a `x<y` b `c`"), "a <code>x&lt;y</code> b <code>c</code>");
+    }
 }
