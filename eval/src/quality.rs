@@ -314,9 +314,10 @@ pub struct SceneResult {
     pub scene: String,
     /// The binary's label.
     pub binary: String,
-    /// The settings the binary rendered the scene with ([`Binary::settings`]), when it set any.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub estimator: Option<String>,
+    /// The settings the binary rendered the scene with ([`Binary::settings`]), when it set any
+    /// (`estimator` in reports written before the backscatter kernel).
+    #[serde(default, alias = "estimator", skip_serializing_if = "Option::is_none")]
+    pub settings: Option<String>,
     /// At N and at 4N.
     pub measurements: Vec<Measurement>,
 }
@@ -430,7 +431,7 @@ pub fn run_quality(options: &QualityOptions, mut progress: impl FnMut(&str)) -> 
             results.push(SceneResult {
                 scene: scene.clone(),
                 binary: binary.label.clone(),
-                estimator: binary.settings(changed.as_ref().is_some_and(|(_, e)| *e)),
+                settings: binary.settings(changed.as_ref().is_some_and(|(_, e)| *e)),
                 measurements,
             });
         }
@@ -486,7 +487,7 @@ pub fn markdown(report: &QualityReport) -> String {
         } else {
             format!("no ({})", failing.join(", "))
         };
-        let binary = match &r.estimator {
+        let binary = match &r.settings {
             Some(e) => format!("{} ({e})", r.binary),
             None => r.binary.clone(),
         };
