@@ -317,7 +317,8 @@ pub fn housing_is_dispersive(housing: &Housing) -> bool {
     }
 }
 
-fn world_ray(scene: &Scene, pose: &Pose, pixel: DVec2, lambda: f32) -> Option<(Vec3, Vec3)> {
+/// The camera ray through `pixel` at `pose`, in the world frame (`None` where the optics have none).
+pub(crate) fn world_ray(scene: &Scene, pose: &Pose, pixel: DVec2, lambda: f32) -> Option<(Vec3, Vec3)> {
     let ray = scene.camera.back_project(pixel, lambda as f64)?;
     let o = pose.transform_point(ray.origin);
     let d = pose.transform_vector(ray.direction).normalize();

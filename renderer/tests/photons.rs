@@ -131,15 +131,67 @@ fn photon_renders_are_bit_identical_at_any_thread_count() {
     }
 }
 
-/// The scene builder refuses photons for light they do not carry, naming the key.
+/// Photons of the sun and the sky: the base scene of the enhancement datasets without its lamps
+/// (coastal Jerlov 3C water with Henyey–Greenstein g = 0.9 particles, a flat surface 2.5 m above the
+/// floor, the sun at 55° and a uniform sky) at 64 × 48. Per 16 × 16 region and per layer (I,
+/// backscatter, clean), the photon estimate's region mean and the path tracer's (each 4 seeds at
+/// 32 spp) differ by less than 4 standard errors plus 3 % of the path tracer's mean (the kernel's
+/// blur and the light that enters the water beyond the emission rectangle, docs/measurements.md);
+/// the noise of J is lower with photons (0.33 against 0.46 at these seeds, with 100 000 photons
+/// per batch; asserted below 0.8 times).
 #[test]
-fn photons_are_refused_for_a_sunlit_scene() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sun-seafloor.toml");
+fn sun_and_sky_photons_keep_the_mean_and_lower_the_noise_of_j() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/enhance-seafloor.toml");
     let mut desc = load_description(&path).unwrap();
-    desc.render.estimator = turbid_render::description::EstimatorKind::Photons;
-    let err = build_scene(&desc, &path)
-        .err()
-        .expect("a sunlit scene with photons must be refused")
-        .to_string();
-    assert!(err.contains("render.estimator") && err.contains("sun"), "{err}");
+    desc.lights.clear();
+    desc.render.resolution = [64, 48];
+    desc.render.max_depth = 5;
+    desc.water.surface_z = Some(2.5);
+    desc.water.phase = Some(turbid_render::phase::PhaseFunction::HenyeyGreenstein { g: 0.9 });
+    let scene = build_scene(&desc, &path).unwrap();
+    let run = |estimator: Estimator, seed: u64| {
+        render(&scene, &options(&desc, estimator, 32, seed, None))
+            .unwrap()
+            .image
+    };
+    let paths: Vec<Image> = (11..=14).map(|s| run(Estimator::Paths, s)).collect();
+    let photons: Vec<Image> = (1..=4).map(|s| run(PHOTONS, s)).collect();
+    for prefix in ["", "backscatter.", "clean."] {
+        let (ph, pt) = (
+            region_means(&photons, prefix, 64, 16),
+            region_means(&paths, prefix, 64, 16),
+        );
+        for r in 0..ph.len() {
+            let ((m1, s1), (m2, s2)) = (ph[r], pt[r]);
+            let bound = 4.0 * (s1 * s1 + s2 * s2).sqrt() + 0.03 * m2.abs();
+            assert!(
+                (m1 - m2).abs() <= bound,
+                "layer '{prefix}' region {r}: photons {m1:.5} ± {s1:.5}, paths {m2:.5} ± {s2:.5}"
+            );
+        }
+    }
+    let (ph, pt) = (
+        two_seed_rho(&photons[0], &photons[1], "clean."),
+        two_seed_rho(&paths[0], &paths[1], "clean."),
+    );
+    assert!(ph < 0.8 * pt, "rho(clean) {ph:.3} with photons, {pt:.3} with paths");
+}
+
+/// The scene builder refuses photons for light they do not carry, naming the key: a directional
+/// light, and the sun over a wavy surface (its caustics).
+#[test]
+fn photons_are_refused_for_a_directional_light_and_a_wavy_surface() {
+    for file in ["sun-seafloor.toml", "sun-waves.toml"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(file);
+        let mut desc = load_description(&path).unwrap();
+        desc.render.estimator = turbid_render::description::EstimatorKind::Photons;
+        let err = build_scene(&desc, &path)
+            .err()
+            .expect("the scene with photons must be refused")
+            .to_string();
+        assert!(
+            err.contains("render.estimator") && (err.contains("directional") || err.contains("wavy")),
+            "{file}: {err}"
+        );
+    }
 }

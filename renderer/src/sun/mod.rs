@@ -329,6 +329,11 @@ impl SunSky {
         })
     }
 
+    /// sin² of the widest Snell's window (the largest critical angle) over the rendered wavelengths.
+    pub fn window_sin2(&self) -> f32 {
+        self.window_sin2
+    }
+
     /// The upward unit normal of the surface at horizontal position `p`: the wave normal when
     /// `waves` is set and there are waves, else +z.
     pub fn normal(&self, p: Vec2, waves: bool) -> Vec3 {

@@ -44,6 +44,7 @@
 
 pub mod map;
 pub mod nodes;
+pub mod sky;
 pub mod splat;
 mod trace;
 
@@ -59,6 +60,8 @@ use crate::spectrum::{SampledWavelengths, Spectrum, SpectrumLookup};
 use crate::texture::Texture;
 use map::{MAX_SPECTRA, PhotonGrid, channels};
 use nodes::{GROUPS, NodeSpectrum, NodeWeights, node_groups};
+use sky::SkyEmitter;
+use trace::Emitter;
 
 /// The camera's near field in kernel radii: photons are not used within this distance of the
 /// camera along its rays, where every ray passes within r of the same photons (their estimate
@@ -90,38 +93,47 @@ pub enum Estimator {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PhotonError {
     /// A light that photons do not carry.
-    #[error("photons carry the light of point and spot lights only; this scene has {0}")]
+    #[error(
+        "photons carry the light of point and spot lights and of a sun and sky over a flat surface only; this scene has {0}"
+    )]
     Unsupported(&'static str),
     /// Too many emission spectra.
     #[error("photons carry at most {MAX_SPECTRA} distinct lamp spectra; this scene has {0}")]
     Spectra(usize),
 }
 
-/// Checks that `scene` is lit by point and spot lights only, with at most [`MAX_SPECTRA`]
-/// spectra among them.
+/// Checks that `scene` is lit by point and spot lights and a sun and sky over a flat surface
+/// only, with at most [`MAX_SPECTRA`] spectra among them.
 pub fn check_scene(scene: &Scene) -> Result<(), PhotonError> {
     if scene.lights.iter().any(|l| matches!(l, Light::Directional { .. })) {
         return Err(PhotonError::Unsupported("a directional light"));
     }
-    if scene.sun_sky.is_some() {
-        return Err(PhotonError::Unsupported("a sun or sky"));
+    if scene
+        .sun_sky
+        .as_ref()
+        .is_some_and(|ss| !matches!(ss.surface, crate::sun::SeaSurface::Flat))
+    {
+        return Err(PhotonError::Unsupported("a sun or sky over a wavy surface"));
     }
     if !scene.area_lights.triangles.is_empty() {
         return Err(PhotonError::Unsupported("emissive surfaces"));
     }
-    let n = lamp_spectra(scene).0.len();
+    let n = emission_spectra(scene, &[]).0.len();
     if n > MAX_SPECTRA {
         return Err(PhotonError::Spectra(n));
     }
     Ok(())
 }
 
-/// The distinct spectra of the point and spot lights, and each light's index among them.
-fn lamp_spectra(scene: &Scene) -> (Vec<Spectrum>, Vec<u32>) {
+/// The distinct spectra of the lights and of `sky` (the sun's and the sky's emitters), and
+/// each one's index among them: the lights' first, then the emitters'.
+fn emission_spectra(scene: &Scene, sky: &[SkyEmitter]) -> (Vec<Spectrum>, Vec<u32>) {
     let mut spectra: Vec<Spectrum> = Vec::new();
     let mut index = Vec::new();
-    for l in &scene.lights {
-        let s = l.spectrum();
+    let sky_spectra = sky
+        .iter()
+        .filter_map(|e| scene.sun_sky.as_ref().and_then(|ss| e.spectrum(ss)));
+    for s in scene.lights.iter().map(Light::spectrum).chain(sky_spectra) {
         let i = spectra.iter().position(|x| x == s).unwrap_or_else(|| {
             spectra.push(s.clone());
             spectra.len() - 1
@@ -181,22 +193,28 @@ impl PhotonMap {
         for g in 0..GROUPS {
             sigma_t.0[g] += sigma_a.0[g];
         }
-        let (spectra, spectrum_of) = lamp_spectra(scene);
-        let mut lamps = Vec::new();
+        let sky = SkyEmitter::for_scene(scene, &groups);
+        let (spectra, spectrum_of) = emission_spectra(scene, &sky);
+        let mut emitters = Vec::new();
         let mut cdf = Vec::new();
         let mut acc = 0.0;
         for (i, l) in scene.lights.iter().enumerate() {
             let power = l.power();
             if l.position().is_some() && power > 0.0 && power.is_finite() {
                 acc += power;
-                lamps.push((i, spectrum_of[i] as u16));
+                emitters.push((Emitter::Lamp(i), spectrum_of[i] as u16));
                 cdf.push(acc);
             }
+        }
+        for (k, e) in sky.into_iter().enumerate() {
+            acc += e.power;
+            emitters.push((Emitter::Sky(e), spectrum_of[scene.lights.len() + k] as u16));
+            cdf.push(acc);
         }
         let tracer = trace::Tracer {
             scene,
             max_depth,
-            lamps,
+            emitters,
             cdf,
             sigma_s,
             sigma_t,

@@ -1,13 +1,14 @@
-//! Tracing photons from the point and spot lights through the water.
+//! Tracing photons from the point and spot lights, the sun and the sky through the water.
 //!
-//! A photon leaves a lamp chosen in proportion to its power, in a direction drawn from the
-//! lamp's intensity profile, with flux I(ω) / (p(ω) P(lamp) N) per unit of the lamp's emission
-//! spectrum. In scattering water it flies a distance drawn at one of the [`NODES`] wavelengths
+//! A photon leaves an emitter chosen in proportion to its power: a lamp, in a direction drawn
+//! from its intensity profile, with flux I(ω) / (p(ω) P(lamp) N) per unit of the lamp's emission
+//! spectrum, or the sun or the sky through a rectangle of the surface ([`super::sky`]). In scattering water it flies a distance drawn at one of the [`NODES`] wavelengths
 //! chosen uniformly and is weighted by the balance heuristic over all of them (the one-sample
 //! spectral MIS the camera paths use); it scatters by the phase function, reflects from diffuse
 //! surfaces about the geometric normal with the weight ρ cos θ_s / cos θ_g that makes the
 //! transport the adjoint of the path tracer's shading-normal BRDF, and reflects or refracts at
-//! clear dielectrics by Fresnel. The photon's i-th interaction (from 0) is stored when
+//! clear dielectrics by Fresnel; under the sea surface it is reflected back with weight R(λ),
+//! as a camera path is. The photon's i-th interaction (from 0) is stored when
 //! 1 ≤ i < max_depth: the camera's own next-event estimation has the lamp's unscattered light
 //! (i = 0), and a path of i + 1 vertices is the longest the path tracer would trace.
 
@@ -15,6 +16,7 @@ use rayon::prelude::*;
 
 use super::map::Photon;
 use super::nodes::{NODES, NodeSpectrum, node_groups};
+use super::sky::{SkyEmitter, reflectance_from_below};
 use crate::accel::ray_epsilon;
 use crate::light::{Light, sample_spot_emission};
 use crate::material::{Material, fresnel_dielectric, reflect, refract};
@@ -22,6 +24,7 @@ use crate::rgb_spectrum::RgbBasis;
 use crate::rng::Sampler;
 use crate::sampling::{Frame, cosine_hemisphere, uniform_sphere};
 use crate::scene::Scene;
+use glam::Vec3;
 
 /// Photons traced by one task.
 const CHUNK: usize = 4096;
@@ -36,14 +39,22 @@ pub struct Traced {
 pub struct Tracer<'s> {
     pub scene: &'s Scene,
     pub max_depth: u32,
-    /// The point and spot lights: index into `scene.lights`, emission spectrum index, and the
-    /// cumulative power distribution over them.
-    pub lamps: Vec<(usize, u16)>,
+    /// The emitters with their emission spectrum's index, and the cumulative power
+    /// distribution over them.
+    pub emitters: Vec<(Emitter, u16)>,
     pub cdf: Vec<f32>,
     pub sigma_s: NodeSpectrum,
     pub sigma_t: NodeSpectrum,
     /// Whether water interactions are stored.
     pub water: bool,
+}
+
+/// Where photons start.
+pub enum Emitter {
+    /// A point or spot light: its index into `scene.lights`.
+    Lamp(usize),
+    /// The sun or the sky through the surface.
+    Sky(SkyEmitter),
 }
 
 impl Tracer<'_> {
@@ -82,32 +93,22 @@ impl Tracer<'_> {
             return;
         }
         let u = s.next_f32() * total;
-        let pick = self.cdf.partition_point(|&c| c <= u).min(self.lamps.len() - 1);
-        let (light_index, spectrum) = self.lamps[pick];
-        let p_lamp = (self.cdf[pick] - if pick > 0 { self.cdf[pick - 1] } else { 0.0 }) / total;
-        let light = &scene.lights[light_index];
-        let u = s.next_2d();
-        let (Some(mut pos), (mut dir, pdf)) = (
-            light.position(),
-            match light {
-                Light::Spot {
-                    axis,
-                    cos_inner,
-                    cos_outer,
-                    ..
-                } => sample_spot_emission(*axis, *cos_inner, *cos_outer, u),
-                _ => (uniform_sphere(u), 1.0 / (4.0 * std::f32::consts::PI)),
-            },
-        ) else {
+        let pick = self.cdf.partition_point(|&c| c <= u).min(self.emitters.len() - 1);
+        let (emitter, spectrum) = &self.emitters[pick];
+        let spectrum = *spectrum;
+        let p_pick = (self.cdf[pick] - if pick > 0 { self.cdf[pick - 1] } else { 0.0 }) / total;
+        let groups = node_groups();
+        let Some((mut pos, mut dir, mut beta)) = (match emitter {
+            Emitter::Lamp(i) => emit_lamp(&scene.lights[*i], p_pick, count, &mut s),
+            Emitter::Sky(e) => {
+                let (u_pos, u_dir) = (s.next_2d(), s.next_2d());
+                let emitted = scene.sun_sky.as_ref().and_then(|ss| e.emit(ss, &groups, u_pos, u_dir));
+                emitted.map(|(p, d, flux)| (p, d, flux / (p_pick * count as f32)))
+            }
+        }) else {
             return;
         };
-        let intensity = light.scalar_emission(dir);
-        if !(intensity > 0.0 && pdf > 0.0) {
-            return;
-        }
-        let mut beta = NodeSpectrum::splat(intensity / (pdf * p_lamp * count as f32));
         let beta0 = beta.max_element();
-        let groups = node_groups();
         let scatters = self.sigma_s.max_element() > 0.0;
         let mut in_clear = false;
         for i in 0..self.max_depth {
@@ -171,7 +172,23 @@ impl Tracer<'_> {
             } else if !in_clear && t_seg.is_finite() {
                 beta *= NodeSpectrum::transmittance(&self.sigma_t, t_seg);
             }
-            let Some(h) = hit else { return };
+            let Some(h) = hit else {
+                // Under the sea surface: the Fresnel reflection continues (the rest leaves).
+                let Some(ss) = scene
+                    .sun_sky
+                    .as_ref()
+                    .filter(|_| !in_clear && t_seg.is_finite() && !last)
+                else {
+                    return;
+                };
+                beta *= reflectance_from_below(ss, dir, &groups);
+                pos += t_seg * dir - Vec3::Z * ray_epsilon(pos);
+                dir = Vec3::new(dir.x, dir.y, -dir.z);
+                if !self.survives(&mut beta, beta0, i, &mut s) {
+                    return;
+                }
+                continue;
+            };
 
             // Interact with the surface.
             let mesh = &scene.geometry.meshes[h.mesh as usize];
@@ -240,4 +257,28 @@ impl Tracer<'_> {
         *beta = *beta / q;
         true
     }
+}
+
+/// A photon of `light`, chosen with probability `p_pick`, of `count`: its position, a direction
+/// from the intensity profile and the flux I(ω) / (p(ω) p_pick count).
+fn emit_lamp(light: &Light, p_pick: f32, count: usize, s: &mut Sampler) -> Option<(Vec3, Vec3, NodeSpectrum)> {
+    let u = s.next_2d();
+    let (dir, pdf) = match light {
+        Light::Spot {
+            axis,
+            cos_inner,
+            cos_outer,
+            ..
+        } => sample_spot_emission(*axis, *cos_inner, *cos_outer, u),
+        _ => (uniform_sphere(u), 1.0 / (4.0 * std::f32::consts::PI)),
+    };
+    let intensity = light.scalar_emission(dir);
+    if !(intensity > 0.0 && pdf > 0.0) {
+        return None;
+    }
+    Some((
+        light.position()?,
+        dir,
+        NodeSpectrum::splat(intensity / (pdf * p_pick * count as f32)),
+    ))
 }
