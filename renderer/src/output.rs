@@ -200,6 +200,22 @@ fn stale_owner(file: &str, name: &str) -> Option<u32> {
     ours.then_some(pid)
 }
 
+/// The exposure that maps the 99th percentile of `image`'s luminance to `target`; `None` for
+/// an image without light.
+fn auto_exposure(image: &turbid_core::Image, target: f32) -> Option<f32> {
+    let [r, g, b] = [0, 1, 2].map(|c| image.plane_at(c));
+    let mut y: Vec<f32> = (0..r.len())
+        .map(|i| 0.2126 * r[i] + 0.7152 * g[i] + 0.0722 * b[i])
+        .filter(|v| v.is_finite())
+        .collect();
+    if y.is_empty() {
+        return None;
+    }
+    let k = ((y.len() - 1) as f64 * 0.99).round() as usize;
+    let (_, p99, _) = y.select_nth_unstable_by(k, f32::total_cmp);
+    (*p99 > 0.0).then(|| target / *p99)
+}
+
 /// Writes the frame's files under the `staged` names; returns whether a JPEG was written.
 fn write_staged(
     name: &str,
@@ -214,9 +230,12 @@ fn write_staged(
     frame.image.write_exr(&paths.exr)?;
     // The stored image: the radiance arriving at the port, times the port's Fresnel transmittance
     // at each pixel centre and `render.exposure`, through the sensor if one is given.
-    let exposure = desc.render.exposure;
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let mut beauty = frame.image.rgb_layer("")?;
+    let exposure = match desc.render.auto_exposure {
+        Some(target) => auto_exposure(&beauty, target).unwrap_or(desc.render.exposure),
+        None => desc.render.exposure,
+    };
     let port = !matches!(scene.camera.housing, turbid_core::camera::Housing::None);
     for y in 0..h {
         for x in 0..w {

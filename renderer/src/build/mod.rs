@@ -290,6 +290,9 @@ fn validate_render(ctx: &Ctx, r: &RenderSection) -> Result<(), RenderError> {
         ));
     }
     ctx.within("render.exposure", Interval::left_open(0.0, 1e6), &[r.exposure])?;
+    if let Some(a) = r.auto_exposure {
+        ctx.within("render.auto_exposure", Interval::left_open(0.0, 1.0), &[a])?;
+    }
     if let Some(t) = r.target_noise
         && !(t > 0.0 && t < 1.0)
     {

@@ -142,6 +142,9 @@ impl DatasetPlan {
         if let Some(n) = spec.dataset.photons {
             desc.render.photons = n;
         }
+        if let Some(r) = spec.dataset.photon_radius {
+            desc.render.photon_radius = r;
+        }
         if let Some(k) = spec.dataset.backscatter_kernel {
             desc.render.backscatter_kernel = Some(k);
         }
@@ -168,6 +171,9 @@ impl DatasetPlan {
             if let Some(ph) = &w.phase {
                 water.phase = Some(ph.clone());
             }
+            if let Some(z) = w.surface_z {
+                water.surface_z = Some(z);
+            }
         }
         if let Some(k) = sample("water.absorption_scale", &p.absorption_scale, &mut params) {
             desc.water.absorption = desc.water.absorption.as_ref().map(|s| scale_spectrum(s, k as f32));
@@ -183,6 +189,8 @@ impl DatasetPlan {
         if let Some(s) = spec.lights.setups.get(level("lights.setups")) {
             params.insert("lights.setup".into(), json!(s.name));
             desc.lights = s.lights.clone();
+            desc.sun = s.sun.clone();
+            desc.sky = s.sky.clone();
         }
         if let Some(k) = sample("lights.intensity_scale", &p.intensity_scale, &mut params) {
             desc.lights.iter_mut().for_each(|l| scale_light(l, k as f32));

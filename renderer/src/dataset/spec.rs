@@ -106,6 +106,9 @@ pub struct DatasetSection {
     /// `render.backscatter_kernel` of every frame (overrides the scene's).
     #[serde(default)]
     pub backscatter_kernel: Option<f32>,
+    /// `render.photon_radius` of every frame, metres (overrides the scene's).
+    #[serde(default)]
+    pub photon_radius: Option<f32>,
     /// How levels combine.
     #[serde(default)]
     pub design: Design,
@@ -146,6 +149,10 @@ pub struct WaterLevel {
     /// (its surface height is kept); not combined with spectra or scale factors.
     #[serde(default)]
     pub preset: Option<String>,
+    /// Height of the sea surface, metres (default: the base scene's); a light setup with a sun
+    /// or sky needs one.
+    #[serde(default)]
+    pub surface_z: Option<f32>,
     /// Absorption a(λ), 1/m (default: the base scene's).
     #[serde(default)]
     pub absorption: Option<SpectrumSpec>,
@@ -251,8 +258,15 @@ pub struct LightVariation {
 pub struct LightSetup {
     /// Name recorded in the manifest.
     pub name: String,
-    /// The lights, as in a scene file's `[[lights]]`.
+    /// The lights, as in a scene file's `[[lights]]` (may be empty with a sun or sky).
+    #[serde(default)]
     pub lights: Vec<LightSection>,
+    /// The sun, as a scene file's `[sun]` (default: none, whatever the base scene has).
+    #[serde(default)]
+    pub sun: Option<crate::description::SunSection>,
+    /// The sky, as a scene file's `[sky]` (default: none).
+    #[serde(default)]
+    pub sky: Option<crate::description::SkySection>,
 }
 
 /// `[target]`: a square checkerboard of `squares` × `squares` squares of side `square_m`,
@@ -644,8 +658,21 @@ impl DatasetPlan {
             }
         }
         for (i, s) in spec.lights.setups.iter().enumerate() {
-            if s.lights.is_empty() {
-                return Err(err(&format!("lights.setups[{i}].lights"), "is empty".into()));
+            if s.lights.is_empty() && s.sun.is_none() && s.sky.is_none() {
+                return Err(err(
+                    &format!("lights.setups[{i}].lights"),
+                    "is empty (and no sun or sky)".into(),
+                ));
+            }
+        }
+        for (i, l) in spec.water.levels.iter().enumerate() {
+            if let Some(z) = l.surface_z
+                && !z.is_finite()
+            {
+                return Err(err(
+                    &format!("water.levels[{i}].surface_z"),
+                    format!("{z} must be finite"),
+                ));
             }
         }
         if let Some(t) = &spec.target {
