@@ -67,12 +67,12 @@ pub struct Preset {
     pub role: Role,
 }
 
-/// `scenes/datasets/enhance-small.toml` on `scenes/spot-seafloor.toml`.
+/// `scenes/datasets/enhance-small.toml` on `scenes/enhance-seafloor.toml`.
 pub const ENHANCE_SMALL: Preset = Preset {
     name: "enhance-small",
     spec: include_str!("../../../scenes/datasets/enhance-small.toml"),
-    scene_file: "spot-seafloor.toml",
-    scene: include_str!("../../../scenes/spot-seafloor.toml"),
+    scene_file: "enhance-seafloor.toml",
+    scene: include_str!("../../../scenes/enhance-seafloor.toml"),
     role: Role::Enhancement,
 };
 
@@ -274,6 +274,9 @@ pub struct Frame {
     pub light: String,
     /// I, the degraded image.
     pub image: Image,
+    /// The image the camera stored, which the algorithms get: `NAME.png` decoded to linear
+    /// units when the frame has a sensor model (shot and read noise, quantisation), else I.
+    pub camera: Image,
     /// D, the direct component.
     pub direct: Image,
     /// B, the backscatter.
@@ -378,12 +381,21 @@ pub fn read_frame(dir: &Path, record: &turbid_render::dataset::FrameRecord) -> R
     };
     let p = &record.parameters;
     let text = |k: &str| p.get(k).and_then(|v| v.as_str()).unwrap_or("-").to_string();
+    let image = layer("", exposure)?;
+    let camera = match sidecar.get("sensor").is_some_and(|s| !s.is_null()) {
+        true => {
+            let png = dir.join(format!("{name}.png"));
+            Image::read_ldr(&png).map_err(|e| RunError::Dataset(format!("{}: {e}", png.display())))?
+        }
+        false => image.clone(),
+    };
     Ok(Frame {
         name: name.clone(),
         water: text("water.level"),
         range_m: p.get("camera.range_m").and_then(|v| v.as_f64()),
         light: text("lights.setup"),
-        image: layer("", exposure)?,
+        image,
+        camera,
         direct: layer("direct", exposure)?,
         backscatter: layer("backscatter", exposure)?,
         clean: layer("clean", exposure)?,

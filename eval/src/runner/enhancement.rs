@@ -1,7 +1,8 @@
 //! Running the enhancement algorithms on a dataset's frames and scoring them against the truth
 //! layers.
 //!
-//! What is scored, per frame and algorithm (and for `input`, the degraded image itself):
+//! What is scored, per frame and algorithm (and for `input`, the degraded image itself, as the
+//! camera stored it: through the frame's sensor model when it has one):
 //! - the output image against the clean image J: `psnr`, `ssim`, `ciede2000`;
 //! - the output image against the reflectance ρ under a white, uniform illuminant (the `albedo`
 //!   layer), after one least-squares exposure scalar, over the surface pixels:
@@ -329,7 +330,7 @@ pub fn run_single(
             .transpose()?;
         let metrics = score(
             &frame,
-            &frame.image,
+            &frame.camera,
             None,
             &mut s.failures,
             &format!("{}/{INPUT}", frame.name),
@@ -345,7 +346,7 @@ pub fn run_single(
         }
         s.records.push(record(&frame, &ds.name, ORACLE, 0.0, metrics));
         for &a in algorithms.iter().filter(|a| !a.is_sequence()) {
-            let frames = [space.to_working(&frame.image)];
+            let frames = [space.to_working(&frame.camera)];
             let input = Input {
                 frames: &frames,
                 range: Some(&frame.range),
@@ -487,6 +488,7 @@ mod tests {
             water: "-".into(),
             range_m: None,
             light: "-".into(),
+            camera: rgb(w, h, image.clone()),
             image: rgb(w, h, image),
             direct: rgb(w, h, direct),
             backscatter: rgb(w, h, back),

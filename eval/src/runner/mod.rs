@@ -81,13 +81,14 @@ impl Suite {
                 s(CALIB_FLATPORT, Some(4), None, Some(8)),
             ],
             Suite::Quick => vec![
-                s(ENHANCE_SMALL, None, Some([64, 48]), Some(8)),
+                // At the spec's 256 × 192 and 16-spp cap: frames a person can see.
+                s(ENHANCE_SMALL, None, None, None),
                 s(FLICKER_SEQ, Some(8), Some([64, 48]), Some(8)),
                 s(COLORCHECKER_RANGES, None, Some([128, 96]), Some(8)),
                 s(CALIB_FLATPORT, None, None, Some(16)),
             ],
             Suite::Full => vec![
-                s(ENHANCE_SMALL, None, None, None),
+                s(ENHANCE_SMALL, None, Some([640, 480]), Some(64)),
                 s(FLICKER_SEQ, None, None, None),
                 s(COLORCHECKER_RANGES, None, None, None),
                 s(CALIB_FLATPORT, None, None, None),

@@ -176,6 +176,7 @@ pub fn read(dir: &Path) -> Result<(Prepared, Vec<Frame>), RunError> {
             water: text_of("water"),
             range_m: v.get("range_m").and_then(|x| x.as_f64()),
             light: text_of("light"),
+            camera: image.clone(),
             image,
             direct: zero.clone(),
             backscatter: zero.clone(),
