@@ -97,7 +97,7 @@ pub struct DatasetSection {
     #[serde(default)]
     pub target_noise: Option<f32>,
     /// `render.estimator` of every frame (overrides the scene's; `photons` needs frames lit by
-    /// point and spot lights only).
+    /// point and spot lights and a sun and sky over a flat surface only).
     #[serde(default)]
     pub estimator: Option<crate::description::EstimatorKind>,
     /// `render.photons` of every frame (overrides the scene's).
