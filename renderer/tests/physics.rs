@@ -572,3 +572,53 @@ fn a_glass_sphere_in_a_furnace_neither_creates_nor_destroys_radiance() {
         assert!((mean - 1.0).abs() < 4.0 * se + 1e-4, "offset {x}: {mean} ± {se}");
     }
 }
+
+#[test]
+fn the_suns_medium_glow_lobe_keeps_the_mean_and_lowers_the_noise_of_backscatter() {
+    // The base scene of the enhancement datasets lit by the sun alone (coastal Jerlov 3C water with
+    // HG g = 0.9 particles, a flat surface 2.5 m above the floor, the sun at 55°). A camera ray
+    // 1 m above the floor, looking down at 30°; its B up to 4 scattering vertices, where a
+    // phase-sampled direction turns toward the sun only rarely and the next NEE then weighs it by
+    // the forward peak. Drawn also from the sun's lobes (at diffuse and medium vertices), B keeps
+    // its mean (4 combined standard errors, against plain phase and cosine sampling: an
+    // independent estimator of the same integral) and its standard error falls (6.376 ± 0.047
+    // against 6.216 ± 0.138 at these seeds, 200 000 paths each: 0.34 times; asserted below 0.6).
+    use turbid_render::build::{build_scene, load_description};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/enhance-seafloor.toml");
+    let mut desc = load_description(&path).unwrap();
+    desc.lights.clear();
+    desc.sky = None;
+    desc.render.resolution = [8, 6];
+    desc.render.estimator = turbid_render::description::EstimatorKind::Paths;
+    desc.render.backscatter_kernel = None;
+    desc.water.surface_z = Some(2.5);
+    desc.water.phase = Some(PhaseFunction::HenyeyGreenstein { g: 0.9 });
+    let scene = build_scene(&desc, &path).unwrap();
+    let settings = IntegratorSettings {
+        max_depth: 4,
+        rr_depth: 8,
+        equiangular: true,
+        ..Default::default()
+    };
+    let (origin, dir) = (Vec3::new(0.0, -1.0, 1.0), Vec3::new(0.0, 3f32.sqrt(), -1.0).normalize());
+    let run = |glow: bool, seed| {
+        let integ = Integrator::new(&scene, settings);
+        let integ = if glow { integ } else { integ.without_glow_sampling() };
+        let rays = Cell::new(0);
+        estimate(200_000, seed, |s, wl| {
+            integ.camera_sample(origin, dir, wl, s, &rays).backscatter.x as f64
+        })
+    };
+    let (m_glow, se_glow) = run(true, 61);
+    let (m_plain, se_plain) = run(false, 62);
+    eprintln!("B with the sun's lobe {m_glow} ± {se_glow}, without {m_plain} ± {se_plain}");
+    let combined = (se_glow * se_glow + se_plain * se_plain).sqrt();
+    assert!(
+        (m_glow - m_plain).abs() < 4.0 * combined,
+        "{m_glow} ± {se_glow} vs {m_plain} ± {se_plain}"
+    );
+    assert!(
+        se_glow < 0.6 * se_plain,
+        "standard error {se_glow} with the lobe vs {se_plain} without"
+    );
+}

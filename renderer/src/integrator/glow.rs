@@ -28,7 +28,7 @@
 //!   every light's lobe: each lamp's glow is then sampled with a bounded weight whichever lobe
 //!   was drawn. p_mix is also the BSDF density in the MIS of area-light hits.
 //! - At a medium vertex the new direction comes from the phase function, or with probability
-//!   [`MEDIUM_GLOW_PROBABILITY`] from the lobe of a point or spot light chosen uniformly
+//!   [`MEDIUM_GLOW_PROBABILITY`] from the lobe of a point or spot light or the sun chosen uniformly
 //!   (`Integrator::sample_medium_direction`), weighted by the phase function over the
 //!   mixture's marginal density, which NEE toward area lights uses as its phase-sampling density.
 //!
@@ -247,10 +247,12 @@ impl Integrator<'_> {
 
     /// A new direction of travel at a medium vertex `x` for a path arriving along `dir_in`: the
     /// phase function's own sample, or with probability [`MEDIUM_GLOW_PROBABILITY`] one from the
-    /// glow lobe of a point or spot light chosen uniformly among them (the glow that a
-    /// phase-sampled direction finds as rarely as a cosine-sampled one does at a surface). The
-    /// weight is the phase function over the mixture's marginal density
-    /// ([`Self::medium_direction_mixture`], the lobes of all those lights averaged), which NEE
+    /// glow lobe of a candidate chosen uniformly: each point or spot light, then the sun's
+    /// refracted beam (a Henyey–Greenstein lobe of g = [`GLOW_LOBE_G`] toward the sun). These
+    /// are the glows that a phase-sampled direction finds as rarely as a cosine-sampled one does
+    /// at a surface: toward the sun, the next segment's NEE weighs a direction by the phase
+    /// function's forward peak. The weight is the phase function over the mixture's marginal
+    /// density ([`Self::medium_direction_mixture`], the candidates' lobes averaged), which NEE
     /// toward area lights uses as well.
     #[inline]
     pub(super) fn sample_medium_direction(
@@ -260,12 +262,12 @@ impl Integrator<'_> {
         ctx: &mut PathContext,
     ) -> Option<MediumDirection> {
         let phase = &self.scene.medium.phase;
-        let n = self.medium_glow_lights.len();
-        let pick = (n > 0).then(|| self.medium_glow_lights[uniform_index(ctx.sampler.next_f32(), n)]);
+        let n = self.medium_glow_candidates();
+        let pick = (n > 0).then(|| uniform_index(ctx.sampler.next_f32(), n));
         let u = ctx.sampler.next_2d();
-        let lobe_sample = pick.and_then(|pick| match self.glow_axis(pick, x) {
+        let lobe_sample = pick.and_then(|pick| match self.medium_glow_axis(pick, x) {
             Some(axis) if ctx.sampler.next_f32() < MEDIUM_GLOW_PROBABILITY => {
-                Some((pick, self.point_glow.sample(axis, u)))
+                Some((pick, self.medium_glow_sample(pick, axis, u)))
             }
             _ => None,
         });
@@ -296,29 +298,61 @@ impl Integrator<'_> {
         (d.pdf > 0.0).then_some(d)
     }
 
-    /// The unit direction from `x` toward point or spot light `light`.
+    /// The number of glow candidates of medium vertices: the point and spot lights, and the sun.
     #[inline]
-    fn glow_axis(&self, light: usize, x: Vec3) -> Option<Vec3> {
-        (self.scene.lights[light].position()? - x).try_normalize()
+    fn medium_glow_candidates(&self) -> usize {
+        self.medium_glow_lights.len() + usize::from(self.medium_sun_axis().is_some())
     }
 
-    /// Σ over the medium glow lights (but `skip`) of their lobes' pdfs of `wi` from `x`.
+    /// The unit direction toward the sun through the flat surface, when its glow is sampled.
+    #[inline]
+    fn medium_sun_axis(&self) -> Option<Vec3> {
+        self.scene
+            .sun_sky
+            .as_ref()
+            .filter(|_| self.glow_sun)
+            .map(|ss| -ss.beam_dir)
+    }
+
+    /// The axis of medium glow candidate `k` at `x`: toward the point or spot light, or the sun.
+    #[inline]
+    fn medium_glow_axis(&self, k: usize, x: Vec3) -> Option<Vec3> {
+        match self.medium_glow_lights.get(k) {
+            Some(&light) => (self.scene.lights[light].position()? - x).try_normalize(),
+            None => self.medium_sun_axis(),
+        }
+    }
+
+    /// A direction from candidate `k`'s lobe about `axis`, and its pdf.
+    #[inline]
+    fn medium_glow_sample(&self, k: usize, axis: Vec3, u: Vec2) -> (Vec3, f32) {
+        if k < self.medium_glow_lights.len() {
+            return self.point_glow.sample(axis, u);
+        }
+        let wi = direction_around(axis, sample_henyey_greenstein_cos(GLOW_LOBE_G, u.x), u.y);
+        (wi, henyey_greenstein(wi.dot(axis), GLOW_LOBE_G))
+    }
+
+    /// Σ over the medium glow candidates (but `skip`) of their lobes' pdfs of `wi` from `x`.
     #[inline]
     pub(super) fn medium_glow_pdf_sum(&self, x: Vec3, wi: Vec3, skip: Option<usize>) -> f32 {
-        self.medium_glow_lights
-            .iter()
-            .filter(|&&i| Some(i) != skip)
-            .filter_map(|&i| self.glow_axis(i, x))
-            .map(|axis| self.point_glow.pdf(axis, wi))
+        (0..self.medium_glow_candidates())
+            .filter(|&k| Some(k) != skip)
+            .filter_map(|k| Some((k, self.medium_glow_axis(k, x)?)))
+            .map(|(k, axis)| match k < self.medium_glow_lights.len() {
+                true => self.point_glow.pdf(axis, wi),
+                false => henyey_greenstein(wi.dot(axis), GLOW_LOBE_G),
+            })
             .sum()
     }
 
     /// The density of [`Self::sample_medium_direction`]'s directions given the phase function's
-    /// pdf and the sum of the lights' lobe pdfs: (1 − P) p + P · (the lobes' mean), the light
-    /// being chosen uniformly. Also the phase-sampling density in the MIS of NEE toward area lights.
+    /// pdf and the sum of the candidates' lobe pdfs: (1 − P) p + P · (the lobes' mean), the
+    /// candidate being chosen uniformly. Also the phase-sampling density in the MIS of NEE toward
+    /// area lights.
     #[inline]
     pub(super) fn medium_direction_mixture(&self, phase_pdf: f32, lobe_sum: f32) -> f32 {
-        match self.medium_glow_lights.len() {
+        match self.medium_glow_candidates() {
             0 => phase_pdf,
             n => (1.0 - MEDIUM_GLOW_PROBABILITY) * phase_pdf + MEDIUM_GLOW_PROBABILITY * lobe_sum / n as f32,
         }
