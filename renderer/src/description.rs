@@ -200,8 +200,9 @@ pub struct RenderSection {
     pub equiangular: bool,
     /// Multiplier applied to the radiance before the 8-bit PNG is encoded.
     pub exposure: f32,
-    /// Choose the exposure per image instead: the 99th percentile of the image's luminance
-    /// maps to this value (in (0, 1]); the sidecar's `png_exposure` records the exposure used.
+    /// Choose the exposure per image instead: the 99th percentile of the per-pixel larger
+    /// luminance of I and of the clean image J maps to this value (in (0, 1]), so that neither
+    /// clips; the sidecar's `png_exposure` records the exposure used.
     pub auto_exposure: Option<f32>,
     /// Render until the relative noise of I and of the clean layer (estimated from the two
     /// halves of the samples) is at most this; `spp` is then the cap. Absent: exactly `spp`.

@@ -200,12 +200,15 @@ fn stale_owner(file: &str, name: &str) -> Option<u32> {
     ours.then_some(pid)
 }
 
-/// The exposure that maps the 99th percentile of `image`'s luminance to `target`; `None` for
-/// an image without light.
-fn auto_exposure(image: &turbid_core::Image, target: f32) -> Option<f32> {
-    let [r, g, b] = [0, 1, 2].map(|c| image.plane_at(c));
-    let mut y: Vec<f32> = (0..r.len())
-        .map(|i| 0.2126 * r[i] + 0.7152 * g[i] + 0.0722 * b[i])
+/// The exposure that maps the 99th percentile of the per-pixel larger luminance of `beauty`
+/// (I) and `clean` (J) to `target`, so that neither the stored image nor the clean reference
+/// clips; `None` for a frame without light.
+fn auto_exposure(beauty: &turbid_core::Image, clean: &turbid_core::Image, target: f32) -> Option<f32> {
+    let luminance = |img: &turbid_core::Image, i: usize| {
+        0.2126 * img.plane_at(0)[i] + 0.7152 * img.plane_at(1)[i] + 0.0722 * img.plane_at(2)[i]
+    };
+    let mut y: Vec<f32> = (0..beauty.pixel_count())
+        .map(|i| luminance(beauty, i).max(luminance(clean, i)))
         .filter(|v| v.is_finite())
         .collect();
     if y.is_empty() {
@@ -233,7 +236,9 @@ fn write_staged(
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let mut beauty = frame.image.rgb_layer("")?;
     let exposure = match desc.render.auto_exposure {
-        Some(target) => auto_exposure(&beauty, target).unwrap_or(desc.render.exposure),
+        Some(target) => {
+            auto_exposure(&beauty, &frame.image.rgb_layer("clean")?, target).unwrap_or(desc.render.exposure)
+        }
         None => desc.render.exposure,
     };
     let port = !matches!(scene.camera.housing, turbid_core::camera::Housing::None);
