@@ -131,14 +131,14 @@ fn photon_renders_are_bit_identical_at_any_thread_count() {
     }
 }
 
-/// Photons of the sun and the sky: the base scene of the enhancement datasets without its lamps
-/// (coastal Jerlov 3C water with Henyey–Greenstein g = 0.9 particles, a flat surface 2.5 m above the
+/// Photons of the sun and the sky: the base scene of the enhancement datasets without its lamps,
+/// its surfaces grey and its camera tilted down (coastal Jerlov 3C water with Henyey–Greenstein g = 0.9 particles, a flat surface 2.5 m above the
 /// floor, the sun at 55° and a uniform sky) at 64 × 48. Per 16 × 16 region and per layer (I,
 /// backscatter, clean), the photon estimate's region mean and the path tracer's (each 4 seeds at
 /// 32 spp) differ by less than 4 standard errors plus 3 % of the path tracer's mean (the kernel's
 /// blur and the light that enters the water beyond the emission rectangle, docs/measurements.md);
-/// the noise of J is lower with photons (0.33 against 0.46 at these seeds, with 100 000 photons
-/// per batch; asserted below 0.8 times).
+/// the noise of J is lower with photons (400 000 per batch, the default: ρ 0.092 against 0.296
+/// at these seeds; asserted below 0.8 times).
 #[test]
 fn sun_and_sky_photons_keep_the_mean_and_lower_the_noise_of_j() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/enhance-seafloor.toml");
@@ -148,6 +148,11 @@ fn sun_and_sky_photons_keep_the_mean_and_lower_the_noise_of_j() {
     desc.render.max_depth = 5;
     desc.water.surface_z = Some(2.5);
     desc.water.phase = Some(turbid_render::phase::PhaseFunction::HenyeyGreenstein { g: 0.9 });
+    // Grey surfaces: at 64 × 48 the seafloor's texture within a pixel would be most of J's noise
+    // under either estimator. Looking down more steeply, so that no pixel sees the surface (and
+    // the sun's disc through it).
+    desc.objects.iter_mut().for_each(|o| o.material = None);
+    desc.camera.position = [0.0, -1.2, 1.6];
     let scene = build_scene(&desc, &path).unwrap();
     let run = |estimator: Estimator, seed: u64| {
         render(&scene, &options(&desc, estimator, 32, seed, None))
@@ -155,7 +160,12 @@ fn sun_and_sky_photons_keep_the_mean_and_lower_the_noise_of_j() {
             .image
     };
     let paths: Vec<Image> = (11..=14).map(|s| run(Estimator::Paths, s)).collect();
-    let photons: Vec<Image> = (1..=4).map(|s| run(PHOTONS, s)).collect();
+    let sun_photons = Estimator::Photons {
+        photons: 400_000,
+        radius: 0.1,
+        backscatter: false,
+    };
+    let photons: Vec<Image> = (1..=4).map(|s| run(sun_photons, s)).collect();
     for prefix in ["", "backscatter.", "clean."] {
         let (ph, pt) = (
             region_means(&photons, prefix, 64, 16),
