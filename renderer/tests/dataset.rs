@@ -304,3 +304,40 @@ fn estimator_overrides_reach_every_frame() {
     let e = load_err(&SPEC.replace("count = 7", "count = 7\nbackscatter_kernel = 0.5"));
     assert!(e.contains("render.backscatter_kernel"), "{e}");
 }
+
+/// A light setup may bring a sun and sky instead of lamps, and a water level its own surface
+/// height: the frames' descriptions carry them (and no lamps), and `dataset.photon_radius` sets
+/// every frame's radius. A setup with neither lights nor a sun nor a sky, and a non-finite
+/// surface height, are refused before anything renders, naming the key.
+#[test]
+fn setups_bring_the_sun_and_sky_and_levels_their_surface() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sunlit = "[[lights.setups]]\nname = \"sun-sky\"\nsun = { elevation_deg = 50.0, irradiance_w_m2 = 800.0 }\nsky = { irradiance_w_m2 = 90.0 }\n\n[[lights.setups]]\nname = \"lamp\"\nlights = [{ type = \"point\", frame = \"camera\", position = [0.2, 0.0, 0.0], intensity = 5.0 }]\n";
+    let spec = SPEC
+        .replace("count = 7", "count = 4\nphoton_radius = 0.2")
+        .replace("scattering_scale = 0.1", "scattering_scale = 0.1\nsurface_z = 3.0")
+        .replace("scattering_scale = 3.0", "scattering_scale = 3.0\nsurface_z = 2.0")
+        .replace("range_m = { levels = [1.5, 2.5] }", "range_m = 1.5")
+        + sunlit;
+    let plan = DatasetPlan::load(&write_spec(tmp.path(), &spec)).unwrap();
+    for i in 0..4 {
+        let d = &plan.frame(i).description;
+        let sunlit = i / 2 == 0;
+        assert_eq!(d.water.surface_z, Some([3.0, 2.0][i as usize % 2]), "frame {i}");
+        assert_eq!(d.render.photon_radius, 0.2, "frame {i}");
+        assert_eq!(
+            d.sun.as_ref().map(|s| s.irradiance_w_m2),
+            sunlit.then_some(800.0),
+            "frame {i}"
+        );
+        assert_eq!(d.sky.is_some(), sunlit, "frame {i}");
+        assert_eq!(d.lights.len(), usize::from(!sunlit), "frame {i}");
+    }
+    let e = load_err(&format!("{SPEC}\n[[lights.setups]]\nname = \"dark\"\n"));
+    assert!(
+        e.contains("lights.setups[0].lights") && e.contains("no sun or sky"),
+        "{e}"
+    );
+    let e = load_err(&SPEC.replace("scattering_scale = 3.0", "scattering_scale = 3.0\nsurface_z = nan"));
+    assert!(e.contains("water.levels[1].surface_z"), "{e}");
+}
