@@ -264,6 +264,12 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
                 .all(|r| r["visibility"].as_f64().is_some_and(|v| v > 0.0 && v <= 1.0)),
             "{ds}: visibility"
         );
+        assert!(
+            frames
+                .iter()
+                .all(|r| r["dark_prior"].as_f64().is_some_and(|v| (0.0..=1.0).contains(&v))),
+            "{ds}: dark_prior"
+        );
         // Each frame's render noise, copied from its sidecar.
         assert!(
             frames.iter().all(|r| {
@@ -278,6 +284,7 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
     }
     let report = std::fs::read_to_string(b.join("report.md")).expect("report.md");
     assert!(report.contains("## Monte Carlo noise of the frames"), "{report}");
+    assert!(report.contains("## Where the dark-channel prior holds"), "{report}");
     let plots = results["plots"].to_string();
     assert!(plots.contains("enhance-small-psnr-gain-vs-visibility.svg"), "{plots}");
     let algorithms: Vec<&str> = results["enhancement"]

@@ -96,6 +96,11 @@ pub struct EnhancementRecord {
     /// when backscatter is all there is); absent without surface pixels.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub visibility: Option<f64>,
+    /// How far the dark-channel prior holds for the frame's clean image: the fraction of its
+    /// surface pixels whose dark channel (15 × 15 patch, sRGB-encoded) is below 25/255 (about 0.9
+    /// for haze-free outdoor images); absent without surface pixels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dark_prior: Option<f64>,
     /// The Monte Carlo noise the frame's render reached, from its sidecar's `stats`; absent
     /// where the sidecar has none (a render below 2 spp).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -441,6 +446,7 @@ mod tests {
             seconds: 0.0,
             metrics: [("psnr".to_string(), psnr)].into_iter().collect(),
             visibility: None,
+            dark_prior: None,
             render_noise: None,
         }
     }

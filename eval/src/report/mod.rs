@@ -303,6 +303,55 @@ const NOISE_TEXT: &str = "Each frame's relative Monte Carlo noise ρ of I and of
     at most its spec's `target_noise` or its spp cap is reached. Scores of frames whose ρ is far above a few per cent \
     rank noise as much as the methods.";
 
+const DARK_PRIOR_TEXT: &str = "The dark-channel prior assumes that every patch of the clean image J holds a dark \
+    pixel (He, Sun and Tang 2009: in haze-free outdoor images about 90 % of the dark channel's pixels are below \
+    25/255). `prior holds` is that fraction for each frame's J over its surface pixels, beside DCP's gain over the \
+    input. Where the fraction is small, bright sand fills the view (sunlit or lamp-lit, with few shadows, dark objects \
+    or open water): DCP takes the scene's own brightness for haze, its t̂ is too low, and it darkens and tints J \
+    instead of restoring it. Under lamps the formation model I = J·t + A·(1 − t) fails as well: the lamps light \
+    the scene unevenly and B is no veiling light A(1 − t).";
+
+/// Per frame of each enhancement dataset scored with DCP: how far the dark-channel prior holds
+/// for its J, and DCP's PSNR and ΔE00 against the input's; `None` when no frame has both.
+fn dark_prior_table(results: &BenchResults) -> Option<Table> {
+    let find = |frame: &crate::results::EnhancementRecord, algorithm: &str| {
+        results
+            .enhancement
+            .iter()
+            .find(|r| r.dataset == frame.dataset && r.frame == frame.frame && r.algorithm == algorithm)
+    };
+    let mut rows = Vec::new();
+    for input in results.enhancement.iter().filter(|r| r.algorithm == "input") {
+        let (Some(prior), Some(dcp)) = (input.dark_prior, find(input, "dcp")) else {
+            continue;
+        };
+        let gain = |m: &str| Some(dcp.metrics.get(m)? - input.metrics.get(m)?);
+        rows.push(vec![
+            (input.dataset.clone(), None),
+            (input.frame.clone(), None),
+            (input.water.clone(), None),
+            (input.light.clone(), None),
+            num(Some(prior), 2),
+            num(gain("psnr"), 2),
+            num(gain("ciede2000"), 2),
+        ]);
+    }
+    (!rows.is_empty()).then(|| Table {
+        header: [
+            "dataset",
+            "frame",
+            "water",
+            "light",
+            "prior holds",
+            "DCP − input PSNR (dB)",
+            "DCP − input ΔE00",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    })
+}
+
 /// Per dataset with recorded render noise: frames, spp range, and the median and largest ρ of I
 /// and of J over its frames.
 fn noise_table(results: &BenchResults) -> Option<Table> {
@@ -430,6 +479,13 @@ pub fn markdown(results: &BenchResults) -> String {
         let _ = writeln!(
             s,
             "## Monte Carlo noise of the frames\n\n{NOISE_TEXT}\n\n{}",
+            md_table(&t)
+        );
+    }
+    if let Some(t) = dark_prior_table(results) {
+        let _ = writeln!(
+            s,
+            "## Where the dark-channel prior holds\n\n{DARK_PRIOR_TEXT}\n\n{}",
             md_table(&t)
         );
     }
@@ -577,6 +633,14 @@ pub fn html(results: &BenchResults) -> String {
             s,
             "<h2 id=\"noise\">Monte Carlo noise of the frames</h2>\n<p class=\"muted\">{}</p>\n{}",
             esc_prose(NOISE_TEXT),
+            html_table(&t)
+        );
+    }
+    if let Some(t) = dark_prior_table(results) {
+        let _ = write!(
+            s,
+            "<h2 id=\"dark-prior\">Where the dark-channel prior holds</h2>\n<p class=\"muted\">{}</p>\n{}",
+            esc_prose(DARK_PRIOR_TEXT),
             html_table(&t)
         );
     }

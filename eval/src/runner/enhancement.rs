@@ -18,7 +18,8 @@
 //!
 //! `oracle` inverts the formation model with the frame's true layers, Ĵ = (I − B) / t, and is
 //! scored like an algorithm: below 40 dB PSNR on a frame it is a failure, since then the layers
-//! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I) and the
+//! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I), how far
+//! the dark-channel prior holds for its J ([`dark_prior`]) and the
 //! Monte Carlo noise its render reached.
 //!
 //! Not scored here: the veiling light A against a truth (the layers give the backscatter of the
@@ -262,8 +263,40 @@ pub fn record(
         seconds,
         metrics,
         visibility: visibility(frame),
+        dark_prior: dark_prior(frame),
         render_noise: render_noise(frame),
     }
+}
+
+/// The dark-channel threshold of He, Sun and Tang (2009): in haze-free outdoor images about
+/// 90 % of the dark channel's pixels are below 25/255.
+pub const DARK_CHANNEL_THRESHOLD: f32 = 25.0 / 255.0;
+
+/// Whether the dark-channel prior holds for the frame's clean image J: the fraction of its
+/// surface pixels whose dark channel (the minimum over a 15 × 15 patch and over R, G, B of the
+/// sRGB-encoded values) is below [`DARK_CHANNEL_THRESHOLD`]; `None` without surface pixels.
+/// Near 0.9 the prior holds as it does outdoors; where it is small, J itself looks hazy to the
+/// prior, and DCP takes the scene's brightness for haze.
+pub fn dark_prior(frame: &Frame) -> Option<f64> {
+    let (w, h) = (frame.clean.width(), frame.clean.height());
+    let encoded = [0, 1, 2].map(|c| {
+        frame
+            .clean
+            .plane_at(c)
+            .iter()
+            .map(|&v| turbid_core::color::srgb_encode(v.clamp(0.0, 1.0)))
+            .collect::<Vec<f32>>()
+    });
+    let dark = turbid_enhance::dark_channel::dark_channel(
+        [&encoded[0], &encoded[1], &encoded[2]],
+        w,
+        h,
+        15,
+        turbid_enhance::dark_channel::Prior::Dark,
+    );
+    let surface: Vec<f32> = (0..dark.len()).filter(|&k| frame.surface[k]).map(|k| dark[k]).collect();
+    (!surface.is_empty())
+        .then(|| surface.iter().filter(|&&d| d < DARK_CHANNEL_THRESHOLD).count() as f64 / surface.len() as f64)
 }
 
 /// The spp and noise the frame's sidecar records (`stats.spp`, `stats.noise`), if it does.
@@ -467,6 +500,25 @@ pub fn run_sequence(ds: &Prepared, algorithms: &[Algorithm], out: &Path) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The dark-prior fraction of J by hand: J black in its left half and grey (linear 0.5,
+    /// encoded 0.735) in its right; a 15 × 15 patch reaches 7 px into the grey half, so
+    /// (12 + 7) / 24 of every row has a dark channel of 0 and the rest of 0.735. Over the
+    /// surface pixels only: without the 6 leftmost columns, 13 of the 18 left.
+    #[test]
+    fn the_dark_prior_counts_the_patches_that_reach_a_dark_pixel() {
+        let (mut frame, ..) = synthetic();
+        let (w, h) = (24, 16);
+        let half = || (0..w * h).map(|i| if i % w < w / 2 { 0.0 } else { 0.5 }).collect();
+        frame.clean = rgb(w, h, [half(), half(), half()]);
+        assert_eq!(dark_prior(&frame), Some(19.0 / 24.0));
+        frame.surface = (0..w * h).map(|i| i % w >= 6).collect();
+        assert_eq!(dark_prior(&frame), Some(13.0 / 18.0));
+        frame.clean = rgb(w, h, [0, 1, 2].map(|_| vec![0.5; w * h]));
+        assert_eq!(dark_prior(&frame), Some(0.0));
+        frame.surface = vec![false; w * h];
+        assert_eq!(dark_prior(&frame), None);
+    }
 
     /// A frame that obeys I = J t + A (1 − t) exactly, with J = ρ E (albedo times a constant
     /// illuminant) and D = J t per channel.
