@@ -331,7 +331,7 @@ impl BenchResults {
 }
 
 /// Means of every metric of `records` per (dataset, algorithm) over all frames and by water,
-/// range and light, in a stable order.
+/// range, light and light+water (`"sun-sky+coastal-3C"`), in a stable order.
 pub fn aggregate(records: &[EnhancementRecord]) -> Vec<Aggregate> {
     /// (dataset, algorithm, group_by, group, metric).
     type Key = (String, String, String, String, String);
@@ -346,6 +346,10 @@ pub fn aggregate(records: &[EnhancementRecord]) -> Vec<Aggregate> {
         }
         if r.light != "-" {
             groups.push(("light", r.light.clone()));
+            if r.water != "-" {
+                // Each light in each water: natural light and lamps fail and help differently.
+                groups.push(("light_water", format!("{}+{}", r.light, r.water)));
+            }
         }
         for (by, g) in groups {
             for (m, v) in &r.metrics {
@@ -464,7 +468,23 @@ mod tests {
         assert_eq!(get("all", "all"), (70.0 / 3.0, 3));
         assert_eq!(get("water", "a"), (25.0, 2));
         assert_eq!(get("range", "1.5 m"), (15.0, 2));
-        assert!(!agg.iter().any(|a| a.group_by == "light"));
+        assert!(!agg.iter().any(|a| a.group_by == "light" || a.group_by == "light_water"));
+        // With light setups: by light, and by light in each water.
+        let mut lit = r.clone();
+        lit[0].light = "sun".into();
+        lit[1].light = "sun".into();
+        lit[2].light = "lamp".into();
+        let agg_lit = aggregate(&lit);
+        let get_lit = |g: &str| {
+            agg_lit
+                .iter()
+                .find(|a| a.group_by == "light_water" && a.group == g)
+                .map(|a| (a.mean, a.n))
+        };
+        assert_eq!(get_lit("sun+a"), Some((10.0, 1)));
+        assert_eq!(get_lit("sun+b"), Some((20.0, 1)));
+        assert_eq!(get_lit("lamp+a"), Some((40.0, 1)));
+        assert_eq!(get_lit("lamp+b"), None);
         let scores = gated_scores(&agg, &[], &[]);
         assert_eq!(scores["enhance/d/dcp/water=b/psnr"].value, 20.0);
         assert_eq!(scores["enhance/d/dcp/range=4 m/psnr"].metric, "psnr");

@@ -3,9 +3,9 @@
 //! JavaScript sort every table by the column clicked; nothing is fetched from elsewhere).
 //!
 //! Both hold the same tables: per dataset, every algorithm × metric (mean over all frames,
-//! arrows give the better direction), the same means by water type, range and light for PSNR
-//! and ΔE00, the calibration methods (RMS, parameter errors, re-projection error per depth),
-//! the target detection, the timings and the environment. The HTML adds image grids (input,
+//! arrows give the better direction), the same means by water type, range, light and light in
+//! each water for PSNR and ΔE00, the calibration methods (RMS, parameter errors, re-projection
+//! error per depth), the target detection, the timings and the environment. The HTML adds image grids (input,
 //! each algorithm's output, truth, heat maps of the ΔE00 of J and of |t̂ − t|) and the plots.
 
 pub mod images;
@@ -128,12 +128,12 @@ pub fn headline_tables(results: &BenchResults) -> Vec<(String, Table)> {
     out
 }
 
-/// Per dataset and grouping (water, range, light) with more than one group: algorithm × group
-/// for PSNR and ΔE00.
+/// Per dataset and grouping (water, range, light, light and water) with more than one group:
+/// algorithm × group for PSNR and ΔE00.
 pub fn group_tables(results: &BenchResults) -> Vec<(String, Table)> {
     let mut out = Vec::new();
     for d in results.datasets.iter().filter(|d| d.role != "calibration") {
-        for by in ["water", "range", "light"] {
+        for by in ["water", "range", "light", "light_water"] {
             let mut groups: Vec<String> = Vec::new();
             for a in results
                 .aggregates
@@ -161,7 +161,12 @@ pub fn group_tables(results: &BenchResults) -> Vec<(String, Table)> {
                     })
                     .collect();
                 out.push((
-                    format!("{}: {} by {by}", d.name, metric_title(metric)),
+                    format!(
+                        "{}: {} by {}",
+                        d.name,
+                        metric_title(metric),
+                        if by == "light_water" { "light and water" } else { by }
+                    ),
                     Table { header, rows },
                 ));
             }
