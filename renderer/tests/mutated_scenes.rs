@@ -215,11 +215,22 @@ fn exercise(text: &str, path: &Path, render_it: bool) -> Result<bool, String> {
         let Ok(desc) = parse_description(text, path) else {
             return Ok(false);
         };
-        let Ok(scene) = build_scene(&desc, path) else {
+        if build_scene(&desc, path).is_err() {
             return Ok(false);
-        };
+        }
         if render_it {
-            let options = RenderOptions::from_section(&desc.render, Some(1), false);
+            // A mutation may drop `[render]` (the defaults are 320 × 240 at 64 spp) or raise its
+            // photons: render at most 8 × 6 pixels, 1 spp and 1000 photons whatever it did.
+            let mut small = desc.clone();
+            let [w, h] = small.render.resolution;
+            small.render.resolution = [w.min(8), h.min(6)];
+            small.render.spp = small.render.spp.min(1);
+            small.render.target_noise = None;
+            small.render.photons = small.render.photons.min(1000);
+            let Ok(scene) = build_scene(&small, path) else {
+                return Ok(true);
+            };
+            let options = RenderOptions::from_section(&small.render, Some(1), false);
             if let Ok(frame) = render(&scene, &options)
                 && let Some((layer, v)) = non_finite(&frame.image)
             {
