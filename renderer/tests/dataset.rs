@@ -185,6 +185,30 @@ fn the_grid_design_visits_every_combination_and_seeds_differ() {
     assert!((-30.0..=30.0).contains(&az));
 }
 
+/// `design = "latin"`: 2 waters × 2 setups and 2 ranges in 4 frames, the range level the sum
+/// of the water's and the setup's modulo 2, so that every (water, setup), (water, range) and
+/// (setup, range) pair occurs, each once.
+#[test]
+fn the_latin_design_meets_each_range_once_per_water_and_setup() {
+    let tmp = tempfile::tempdir().unwrap();
+    let setups = "\n[[lights.setups]]\nname = \"one\"\nlights = [{ type = \"point\", position = [0, 0, 0], intensity = 1.0 }]\n\n[[lights.setups]]\nname = \"two\"\nlights = [{ type = \"point\", position = [0, 0, 0], intensity = 2.0 }]\n";
+    let spec = format!("{}{setups}", SPEC.replace("count = 7", "count = 4\ndesign = \"latin\""));
+    let plan = DatasetPlan::load(&write_spec(tmp.path(), &spec)).unwrap();
+    let frames: Vec<[String; 3]> = (0..4)
+        .map(|i| {
+            let p = plan.frame(i).parameters;
+            ["water.level", "lights.setup", "camera.range_m"].map(|k| p[k].to_string())
+        })
+        .collect();
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        let pairs: std::collections::BTreeSet<_> = frames.iter().map(|f| (&f[a], &f[b])).collect();
+        assert_eq!(pairs.len(), 4, "axes {a}, {b}: {frames:?}");
+    }
+    assert_eq!(plan.combinations(), 4);
+    let e = load_err(&spec.replace("range_m = { levels = [1.5, 2.5] }", "range_m = 2.0"));
+    assert!(e.contains("dataset.design") && e.contains("latin"), "{e}");
+}
+
 fn load_err(spec: &str) -> String {
     let tmp = tempfile::tempdir().unwrap();
     let path = write_spec(tmp.path(), spec);

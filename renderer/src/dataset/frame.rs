@@ -11,7 +11,7 @@ use glam::DVec3;
 use serde_json::{Value, json};
 use turbid_core::camera::Pose;
 
-use super::spec::{DatasetPlan, Design, GRID_AXES};
+use super::spec::{DatasetPlan, Design, GRID_AXES, RANGE_AXIS};
 use crate::build::{Overrides, apply_overrides};
 use crate::description::{
     LightSection, MaterialSpec, ObjectSection, SceneDescription, ShapeSpec, SpectrumSpec, TransformSpec,
@@ -94,6 +94,24 @@ impl DatasetPlan {
                         l
                     })
                     .collect()
+            }
+            Design::Latin => {
+                let mut rest = index;
+                let mut levels: Vec<usize> = self
+                    .axes
+                    .iter()
+                    .enumerate()
+                    .map(|(a, &n)| {
+                        if a == RANGE_AXIS {
+                            return 0;
+                        }
+                        let l = (rest % n as u64) as usize;
+                        rest /= n as u64;
+                        l
+                    })
+                    .collect();
+                levels[RANGE_AXIS] = levels.iter().sum::<usize>() % self.axes[RANGE_AXIS];
+                levels
             }
             Design::Random => self
                 .axes

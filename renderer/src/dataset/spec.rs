@@ -8,7 +8,8 @@
 //! `[[lights.setups]]`, `camera.housings` — are the axes of the design: with `design = "grid"`
 //! (default) frame `i` takes the combination `i mod (product of the axis lengths)`, the first
 //! axis varying fastest, in the order of [`GRID_AXES`]; with `design = "random"` each frame
-//! draws each level uniformly.
+//! draws each level uniformly; with `design = "latin"` the range is a Latin square over the
+//! other axes (each water and each light setup meets each range once).
 
 use std::path::{Path, PathBuf};
 
@@ -20,6 +21,9 @@ use super::distribution::Domain;
 use crate::build::{build_scene, load_description};
 use crate::description::{LightSection, MaterialSpec, SceneDescription, SpectrumSpec};
 use crate::phase::PhaseFunction;
+
+/// The index of `camera.range_m` in [`GRID_AXES`] (the Latin design's square).
+pub(crate) const RANGE_AXIS: usize = 1;
 
 /// The order in which the axes of a grid design vary (first fastest).
 pub const GRID_AXES: [&str; 11] = [
@@ -71,6 +75,11 @@ pub enum Design {
     Grid,
     /// Each frame draws each level uniformly.
     Random,
+    /// Latin square in the range: the full factorial of every other axis, frame `i` taking
+    /// combination `i mod N`, and the range level the sum of the other levels modulo the
+    /// number of ranges, so that each water and each light setup meets each range once
+    /// (3 waters × 3 setups × 3 ranges in 9 frames).
+    Latin,
 }
 
 /// `[dataset]`.
@@ -775,9 +784,15 @@ impl DatasetPlan {
             base,
             axes,
         };
+        if plan.spec.dataset.design == Design::Latin && plan.axes[RANGE_AXIS] < 2 {
+            return Err(err(
+                "dataset.design",
+                "\"latin\" needs levels of camera.range_m or camera.attenuation_lengths (at least 2)".into(),
+            ));
+        }
         // Frame 0 and the frames at the extremes of the design must build.
         let n = plan.spec.dataset.count as u64;
-        let design: u64 = plan.axes.iter().map(|&a| a as u64).product();
+        let design = plan.combinations();
         let mut probes = vec![0, n - 1];
         if design > 1 {
             probes.push((design - 1).min(n - 1));
@@ -808,6 +823,15 @@ impl DatasetPlan {
             })?;
         }
         Ok(plan)
+    }
+
+    /// The number of level combinations the design enumerates before it repeats.
+    pub fn combinations(&self) -> u64 {
+        let all: u64 = self.axes.iter().map(|&a| a as u64).product();
+        match self.spec.dataset.design {
+            Design::Latin => all / self.axes[RANGE_AXIS] as u64,
+            Design::Grid | Design::Random => all,
+        }
     }
 
     /// The number of frames.
