@@ -270,6 +270,12 @@ fn a_tiny_suite_rerun_on_its_own_dataset_folder_scores_identically() {
                 .all(|r| r["dark_prior"].as_f64().is_some_and(|v| (0.0..=1.0).contains(&v))),
             "{ds}: dark_prior"
         );
+        assert!(
+            frames.iter().all(|r| r["input_dark_channel"]
+                .as_f64()
+                .is_some_and(|v| (0.0..=1.0).contains(&v))),
+            "{ds}: input_dark_channel"
+        );
         // Each frame's render noise, copied from its sidecar.
         assert!(
             frames.iter().all(|r| {

@@ -101,6 +101,10 @@ pub struct EnhancementRecord {
     /// for haze-free outdoor images); absent without surface pixels.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dark_prior: Option<f64>,
+    /// The haze the dark-channel prior sees in the input: the median over the surface pixels of
+    /// the input's dark channel (15 × 15 patch, sRGB-encoded); near 0, DCP returns the input.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_dark_channel: Option<f64>,
     /// The Monte Carlo noise the frame's render reached, from its sidecar's `stats`; absent
     /// where the sidecar has none (a render below 2 spp).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -451,6 +455,7 @@ mod tests {
             metrics: [("psnr".to_string(), psnr)].into_iter().collect(),
             visibility: None,
             dark_prior: None,
+            input_dark_channel: None,
             render_noise: None,
         }
     }

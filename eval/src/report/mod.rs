@@ -310,14 +310,18 @@ const NOISE_TEXT: &str = "Each frame's relative Monte Carlo noise ρ of I and of
 
 const DARK_PRIOR_TEXT: &str = "The dark-channel prior assumes that every patch of the clean image J holds a dark \
     pixel (He, Sun and Tang 2009: in haze-free outdoor images about 90 % of the dark channel's pixels are below \
-    25/255). `prior holds` is that fraction for each frame's J over its surface pixels, beside DCP's gain over the \
-    input. Where the fraction is small, bright sand fills the view (sunlit or lamp-lit, with few shadows, dark objects \
-    or open water): DCP takes the scene's own brightness for haze, its t̂ is too low, and it darkens and tints J \
-    instead of restoring it. Under lamps the formation model I = J·t + A·(1 − t) fails as well: the lamps light \
-    the scene unevenly and B is no veiling light A(1 − t).";
+    25/255). `prior holds` is that fraction for each frame's J over its surface pixels, `input dark channel` the \
+    median of the input's dark channel (the haze the prior can see), beside DCP's gain over the input. Where the \
+    prior holds and the input's dark channel is well above 0, DCP removes haze and beats the input. Where the \
+    fraction is small, bright sand fills the view: DCP takes the scene's own brightness for haze, its t̂ is too low, \
+    and it darkens and tints J instead of restoring it. Where the input's dark channel is near 0, the water has \
+    taken a channel from I as well as from J (red in oceanic water, whose blue-green light lies outside sRGB's red): \
+    DCP reads t̂ ≈ 1 and returns the input, whether or not the prior holds for J, which is why UDCP (Drews et al. \
+    2013) leaves red out. Under lamps the formation model I = J·t + A·(1 − t) fails as well: the lamps light the \
+    scene unevenly and B is no veiling light A(1 − t).";
 
 /// Per frame of each enhancement dataset scored with DCP: how far the dark-channel prior holds
-/// for its J, and DCP's PSNR and ΔE00 against the input's; `None` when no frame has both.
+/// for its J, the haze the prior sees in its input, and DCP's PSNR and ΔE00 against the input's; `None` when no frame has both.
 fn dark_prior_table(results: &BenchResults) -> Option<Table> {
     let find = |frame: &crate::results::EnhancementRecord, algorithm: &str| {
         results
@@ -337,6 +341,7 @@ fn dark_prior_table(results: &BenchResults) -> Option<Table> {
             (input.water.clone(), None),
             (input.light.clone(), None),
             num(Some(prior), 2),
+            num(input.input_dark_channel, 3),
             num(gain("psnr"), 2),
             num(gain("ciede2000"), 2),
         ]);
@@ -348,6 +353,7 @@ fn dark_prior_table(results: &BenchResults) -> Option<Table> {
             "water",
             "light",
             "prior holds",
+            "input dark channel",
             "DCP − input PSNR (dB)",
             "DCP − input ΔE00",
         ]

@@ -19,8 +19,8 @@
 //! `oracle` inverts the formation model with the frame's true layers, Ĵ = (I − B) / t, and is
 //! scored like an algorithm: below 40 dB PSNR on a frame it is a failure, since then the layers
 //! or the metrics are wrong. Each record carries the frame's visibility ΣY(D) / ΣY(I), how far
-//! the dark-channel prior holds for its J ([`dark_prior`]) and the
-//! Monte Carlo noise its render reached.
+//! the dark-channel prior holds for its J ([`dark_prior`]), how much haze the prior sees in
+//! its input ([`input_dark_channel`]) and the Monte Carlo noise its render reached.
 //!
 //! Not scored here: the veiling light A against a truth (the layers give the backscatter of the
 //! actual ranges, not its limit at infinity) and the colour checker ΔE00 (the suite's scenes hold
@@ -264,6 +264,7 @@ pub fn record(
         metrics,
         visibility: visibility(frame),
         dark_prior: dark_prior(frame),
+        input_dark_channel: input_dark_channel(frame),
         render_noise: render_noise(frame),
     }
 }
@@ -278,10 +279,26 @@ pub const DARK_CHANNEL_THRESHOLD: f32 = 25.0 / 255.0;
 /// Near 0.9 the prior holds as it does outdoors; where it is small, J itself looks hazy to the
 /// prior, and DCP takes the scene's brightness for haze.
 pub fn dark_prior(frame: &Frame) -> Option<f64> {
-    let (w, h) = (frame.clean.width(), frame.clean.height());
+    let dark = surface_dark_channel(frame, &frame.clean)?;
+    Some(dark.iter().filter(|&&d| d < DARK_CHANNEL_THRESHOLD).count() as f64 / dark.len() as f64)
+}
+
+/// The haze the prior can see in the input: the median over the surface pixels of the dark
+/// channel of the image the algorithms take (as [`dark_prior`] forms it); `None` without
+/// surface pixels. Near 0 the water has taken a channel from I as well as from J (red in
+/// oceanic water), DCP reads t̂ ≈ 1 and returns the input whether or not the prior holds for J.
+pub fn input_dark_channel(frame: &Frame) -> Option<f64> {
+    let mut dark = surface_dark_channel(frame, &frame.camera)?;
+    dark.sort_by(f32::total_cmp);
+    Some(dark[dark.len() / 2] as f64)
+}
+
+/// The dark channel (15 × 15, of the sRGB-encoded values clamped to [0, 1]) of `image` at the
+/// frame's surface pixels; `None` without any.
+fn surface_dark_channel(frame: &Frame, image: &Image) -> Option<Vec<f32>> {
+    let (w, h) = (image.width(), image.height());
     let encoded = [0, 1, 2].map(|c| {
-        frame
-            .clean
+        image
             .plane_at(c)
             .iter()
             .map(|&v| turbid_core::color::srgb_encode(v.clamp(0.0, 1.0)))
@@ -295,8 +312,7 @@ pub fn dark_prior(frame: &Frame) -> Option<f64> {
         turbid_enhance::dark_channel::Prior::Dark,
     );
     let surface: Vec<f32> = (0..dark.len()).filter(|&k| frame.surface[k]).map(|k| dark[k]).collect();
-    (!surface.is_empty())
-        .then(|| surface.iter().filter(|&&d| d < DARK_CHANNEL_THRESHOLD).count() as f64 / surface.len() as f64)
+    (!surface.is_empty()).then_some(surface)
 }
 
 /// The spp and noise the frame's sidecar records (`stats.spp`, `stats.noise`), if it does.
@@ -518,6 +534,23 @@ mod tests {
         assert_eq!(dark_prior(&frame), Some(0.0));
         frame.surface = vec![false; w * h];
         assert_eq!(dark_prior(&frame), None);
+    }
+
+    /// The input's dark channel by hand: grey (linear 0.5, encoded 0.735) but for a black
+    /// column at x = 20; the 15 × 15 patches of x ≥ 13 reach it, 11 of the 24 columns, so the
+    /// median over the 16 rows is 0.735 and, with only those columns surface, 0.
+    #[test]
+    fn the_input_dark_channel_is_the_median_over_the_surface() {
+        let (mut frame, ..) = synthetic();
+        let (w, h) = (24, 16);
+        let plane = || (0..w * h).map(|i| if i % w == 20 { 0.0 } else { 0.5 }).collect();
+        frame.camera = rgb(w, h, [plane(), plane(), plane()]);
+        let grey = turbid_core::color::srgb_encode(0.5) as f64;
+        assert_eq!(input_dark_channel(&frame), Some(grey));
+        frame.surface = (0..w * h).map(|i| i % w >= 13).collect();
+        assert_eq!(input_dark_channel(&frame), Some(0.0));
+        frame.surface = vec![false; w * h];
+        assert_eq!(input_dark_channel(&frame), None);
     }
 
     /// A frame that obeys I = J t + A (1 − t) exactly, with J = ρ E (albedo times a constant
