@@ -1,8 +1,9 @@
-//! `turbid demo [--out DIR]`: the main job on the embedded default. Renders the small default
-//! suite (the dataset presets of `scenes/datasets/`, embedded in the binary: seafloor images in
-//! four waters at three ranges under two light setups, a motion sequence, flat-port calibration
-//! views), runs every enhancement algorithm and calibration method, scores them against the
-//! exact truth, writes the report and prints where to open it. A few minutes on 2 cores.
+//! `turbid demo [--out DIR]`: the main job on the embedded default. Renders the quick suite
+//! (the dataset presets of `scenes/datasets/`, embedded in the binary: a seagrass meadow in three
+//! waters under sun and sky, lamps and both at 256 × 192, a ColorChecker in four waters at three
+//! ranges, a motion sequence, flat-port calibration views), runs every enhancement algorithm and
+//! calibration method, scores them against the exact truth, writes the report and prints where
+//! to open it. A few minutes on 2 cores; `turbid bench --suite full` renders at 640 × 480.
 
 use std::path::PathBuf;
 
@@ -25,7 +26,7 @@ pub struct DemoArgs {
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let tiny = args.tiny || std::env::var("TURBID_DEMO_TINY").is_ok_and(|v| v == "1");
-    let suite = if tiny { Suite::Tiny } else { Suite::Full };
+    let suite = if tiny { Suite::Tiny } else { Suite::Quick };
     log::info!(
         "turbid demo: rendering the {} suite into {} (reused on a second run), then enhancing, calibrating and scoring",
         suite.name(),

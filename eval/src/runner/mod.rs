@@ -8,8 +8,8 @@
 //! | suite | enhance-small | flicker-seq | colorchecker-ranges | calib-flatport | on 2 cores |
 //! |---|---|---|---|---|---|
 //! | `tiny` | 8 frames, 48×36, 4 spp | 4 frames, 48×36, 4 spp | 4 frames, 96×72, 4 spp | 4 views, 160×120, 8 spp | seconds (tests) |
-//! | `quick` | 24 frames (4 waters × 3 ranges × 2 lights), 64×48, 8 spp | 8 frames, 64×48, 8 spp | 12 frames (4 waters × 3 ranges), 128×96, 8 spp | 12 views, 160×120, 16 spp | about a minute (CI) |
-//! | `full` | the presets as they are (24 frames, 80×60, 16 spp) | 24 frames, 80×60, 16 spp | 12 frames, 160×120, 32 spp | 12 views, 160×120, 64 spp | a few minutes (`turbid demo`) |
+//! | `quick` | 9 frames (3 waters × 3 lights, a Latin square in 3 ranges), 256×192, 16 spp cap | 8 frames, 64×48, 8 spp | 12 frames (4 waters × 3 ranges), 128×96, 8 spp | 12 views, 160×120, 16 spp | a few minutes (CI) |
+//! | `full` | 9 frames at 640×480, 64 spp cap | 24 frames, 80×60, 16 spp | 12 frames, 160×120, 32 spp | 12 views, 160×120, 64 spp | the longest (`turbid demo`) |
 //!
 //! flicker-seq frames are also scored against their flicker-free truth (`psnr_flicker_free`);
 //! colorchecker-ranges frames by the chart's patches (`checker_ciede2000_d65`,
