@@ -329,6 +329,31 @@ fn estimator_overrides_reach_every_frame() {
     assert!(e.contains("render.backscatter_kernel"), "{e}");
 }
 
+/// `dataset.photon_radius_per_range` makes each frame's kernel radius that fraction of its
+/// camera's distance to the target (1.5 or 2.5 m here); with `photon_radius`, or outside
+/// (0, 1], it is refused, naming the key.
+#[test]
+fn the_photon_radius_follows_each_frames_range() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = SPEC.replace("count = 7", "count = 4\nphoton_radius_per_range = 0.1");
+    let plan = DatasetPlan::load(&write_spec(tmp.path(), &spec)).unwrap();
+    let radii: Vec<f32> = (0..4).map(|i| plan.frame(i).description.render.photon_radius).collect();
+    for (r, want) in radii.iter().zip([0.15, 0.15, 0.25, 0.25]) {
+        assert!((r - want).abs() < 1e-5, "{radii:?}");
+    }
+    let recorded = plan.frame(2).parameters["render.photon_radius"].as_f64().unwrap();
+    assert!((recorded - 0.25).abs() < 1e-5, "{recorded}");
+    for bad in [
+        "photon_radius_per_range = 0.1\nphoton_radius = 0.2",
+        "photon_radius_per_range = 1.5",
+    ] {
+        let e = load_err(&SPEC.replace("count = 7", &format!("count = 7\n{bad}")));
+        assert!(e.contains("dataset.photon_radius_per_range"), "{e}");
+    }
+    let e = load_err(&SPEC.replace("count = 7", "count = 7\nphoton_radius_per_range = nan"));
+    assert!(e.contains("photon_radius_per_range"), "{e}");
+}
+
 /// A light setup may bring a sun and sky instead of lamps, and a water level its own surface
 /// height: the frames' descriptions carry them (and no lamps), and `dataset.photon_radius` sets
 /// every frame's radius. A setup with neither lights nor a sun nor a sky, and a non-finite

@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
 use turbid_core::camera::Pose;
 
@@ -278,6 +278,14 @@ impl DatasetPlan {
         }
         params.insert("camera.position".into(), json!(desc.camera.position));
         params.insert("camera.look_at".into(), json!(desc.camera.look_at));
+        if let Some(k) = spec.dataset.photon_radius_per_range {
+            let (pos, look) = (
+                Vec3::from_array(desc.camera.position),
+                Vec3::from_array(desc.camera.look_at),
+            );
+            desc.render.photon_radius = (k * pos.distance(look)).clamp(1e-4, 10.0);
+            params.insert("render.photon_radius".into(), json!(desc.render.photon_radius));
+        }
 
         // The calibration board.
         if let Some(t) = &spec.target {

@@ -118,6 +118,11 @@ pub struct DatasetSection {
     /// `render.photon_radius` of every frame, metres (overrides the scene's).
     #[serde(default)]
     pub photon_radius: Option<f32>,
+    /// `render.photon_radius` of each frame as this fraction of its camera's range (the
+    /// distance from the camera to its look-at point), so that the kernel covers the same part
+    /// of every image and, with photons spread over the view's footprint, gathers as many.
+    #[serde(default)]
+    pub photon_radius_per_range: Option<f32>,
     /// How levels combine.
     #[serde(default)]
     pub design: Design,
@@ -784,6 +789,20 @@ impl DatasetPlan {
             base,
             axes,
         };
+        if let Some(k) = plan.spec.dataset.photon_radius_per_range {
+            if plan.spec.dataset.photon_radius.is_some() {
+                return Err(err(
+                    "dataset.photon_radius_per_range",
+                    "give photon_radius or photon_radius_per_range, not both".into(),
+                ));
+            }
+            if !(k > 0.0 && k <= 1.0) {
+                return Err(err(
+                    "dataset.photon_radius_per_range",
+                    format!("{k} must lie in (0, 1]"),
+                ));
+            }
+        }
         if plan.spec.dataset.design == Design::Latin && plan.axes[RANGE_AXIS] < 2 {
             return Err(err(
                 "dataset.design",
