@@ -73,7 +73,7 @@ fn dcp_beats_the_input_under_sunlight_where_the_prior_holds() {
         let de = score(frame, "dcp", "ciede2000") - score(frame, "input", "ciede2000");
         let water = &input["water"];
         if prior >= 0.5 && haze >= 0.05 {
-            // Both better, PSNR by at least 0.5 dB (16 spp gives +1.98 dB and −0.73 on harbour).
+            // Both better, PSNR by at least 0.5 dB (the quick suite at 16 spp: +2.09 dB and −1.33 on harbour).
             assert!(
                 gain > 0.5 && de < 0.0,
                 "{water}: prior {prior}, haze {haze}: PSNR {gain:+}, ΔE00 {de:+}"
