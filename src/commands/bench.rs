@@ -30,7 +30,7 @@ pub const SPOT_SCENE: &str = include_str!("../../scenes/spot-seafloor.toml");
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// Run an evaluation suite: `quick` (a few minutes on 2 cores, the CI baseline and `turbid demo`) or `full`
-    /// (enhance-small at 640 × 480 and a 64-spp cap, the other presets as they are).
+    /// (the image datasets at 640 × 480, enhance-small with a 64-spp cap; the calibration views as they are).
     #[arg(long, value_parser = ["quick", "full", "tiny"])]
     pub suite: Option<String>,
     /// Only these enhancement algorithms and calibration methods, comma-separated

@@ -9,7 +9,7 @@
 //! |---|---|---|---|---|---|
 //! | `tiny` | 8 frames, 48×36, 4 spp | 4 frames, 48×36, 4 spp | 4 frames, 96×72, 4 spp | 4 views, 160×120, 8 spp | seconds (tests) |
 //! | `quick` | 9 frames (3 waters × 3 lights, a Latin square in 3 ranges), 256×192, 16 spp cap | 8 frames, 64×48, 8 spp | 12 frames (4 waters × 3 ranges), 128×96, 8 spp | 12 views, 160×120, 16 spp | a few minutes (CI) |
-//! | `full` | 9 frames at 640×480, 64 spp cap | 24 frames, 80×60, 16 spp | 12 frames, 160×120, 32 spp | 12 views, 160×120, 64 spp | the longest (`turbid demo`) |
+//! | `full` | 9 frames at 640×480, 64 spp cap | 24 frames, 640×480, 16 spp | 12 frames, 640×480, 32 spp | 12 views, 160×120, 64 spp | about 1.5 h (estimated from the quick suite's renders) |
 //!
 //! flicker-seq frames are also scored against their flicker-free truth (`psnr_flicker_free`);
 //! colorchecker-ranges frames by the chart's patches (`checker_ciede2000_d65`,
@@ -88,9 +88,10 @@ impl Suite {
                 s(CALIB_FLATPORT, None, None, Some(16)),
             ],
             Suite::Full => vec![
+                // 640 × 480 images: the size of published enhancement benchmarks.
                 s(ENHANCE_SMALL, None, Some([640, 480]), Some(64)),
-                s(FLICKER_SEQ, None, None, None),
-                s(COLORCHECKER_RANGES, None, None, None),
+                s(FLICKER_SEQ, None, Some([640, 480]), None),
+                s(COLORCHECKER_RANGES, None, Some([640, 480]), None),
                 s(CALIB_FLATPORT, None, None, None),
             ],
         }
