@@ -8,7 +8,7 @@
 //! | suite | enhance-small | flicker-seq | colorchecker-ranges | calib-flatport | on 2 cores |
 //! |---|---|---|---|---|---|
 //! | `tiny` | 8 frames, 48×36, 4 spp | 4 frames, 48×36, 4 spp | 4 frames, 96×72, 4 spp | 4 views, 160×120, 8 spp | seconds (tests) |
-//! | `quick` | 9 frames (3 waters × 3 lights, a Latin square in 3 ranges), 256×192, 16 spp cap | 8 frames, 64×48, 8 spp | 12 frames (4 waters × 3 ranges), 256×192, 2 spp | 12 views, 160×120, 16 spp | a few minutes (CI) |
+//! | `quick` | 9 frames (3 waters × 3 lights, a Latin square in 3 ranges), 256×192, 16 spp cap | 8 frames, 256×192, 8 spp | 12 frames (4 waters × 3 ranges), 256×192, 2 spp | 12 views, 160×120, 16 spp | a few minutes (CI) |
 //! | `full` | 9 frames at 640×480, 64 spp cap | 24 frames, 640×480, 16 spp | 12 frames, 640×480, 32 spp | 12 views, 160×120, 64 spp | about 1.5 h (estimated from the quick suite's renders) |
 //!
 //! flicker-seq frames are also scored against their flicker-free truth (`psnr_flicker_free`);
@@ -83,7 +83,7 @@ impl Suite {
             Suite::Quick => vec![
                 // At the spec's 256 × 192 and 16-spp cap: frames a person can see.
                 s(ENHANCE_SMALL, None, None, None),
-                s(FLICKER_SEQ, Some(8), Some([64, 48]), Some(8)),
+                s(FLICKER_SEQ, Some(8), Some([256, 192]), Some(8)),
                 // At 256 × 192 too; 2 spp (a pair of photon maps) costs 1.4 times 128 × 96 at 8.
                 s(COLORCHECKER_RANGES, None, Some([256, 192]), Some(2)),
                 s(CALIB_FLATPORT, None, None, Some(16)),
