@@ -80,36 +80,29 @@ fn scale_light(l: &mut LightSection, k: f32) {
     }
 }
 
+/// Combination `index mod N` of the full factorial over axes of these lengths, the first
+/// fastest (mixed-radix digits of `index`).
+fn full_factorial(index: u64, axes: &[usize]) -> Vec<usize> {
+    let mut rest = index;
+    axes.iter()
+        .map(|&n| {
+            let l = (rest % n as u64) as usize;
+            rest /= n as u64;
+            l
+        })
+        .collect()
+}
+
 impl DatasetPlan {
     /// The level index of each design axis for frame `index`.
     fn levels(&self, index: u64, draws: &Draws) -> Vec<usize> {
         match self.spec.dataset.design {
-            Design::Grid => {
-                let mut rest = index;
-                self.axes
-                    .iter()
-                    .map(|&n| {
-                        let l = (rest % n as u64) as usize;
-                        rest /= n as u64;
-                        l
-                    })
-                    .collect()
-            }
+            Design::Grid => full_factorial(index, &self.axes),
             Design::Latin => {
-                let mut rest = index;
-                let mut levels: Vec<usize> = self
-                    .axes
-                    .iter()
-                    .enumerate()
-                    .map(|(a, &n)| {
-                        if a == RANGE_AXIS {
-                            return 0;
-                        }
-                        let l = (rest % n as u64) as usize;
-                        rest /= n as u64;
-                        l
-                    })
-                    .collect();
+                // The grid with the range axis collapsed to one level, then the range placed.
+                let mut axes = self.axes.clone();
+                axes[RANGE_AXIS] = 1;
+                let mut levels = full_factorial(index, &axes);
                 levels[RANGE_AXIS] = levels.iter().sum::<usize>() % self.axes[RANGE_AXIS];
                 levels
             }
